@@ -1,0 +1,224 @@
+//! Convex polygons: the region robots cover.
+
+use nalgebra::Point2;
+
+use crate::error::{Error, Result, ensure_finite_point};
+
+/// A convex polygon with counter-clockwise vertices, no repeated and no collinear vertices.
+///
+/// This is the type of the coverage region 𝒮. Construction validates the input, so every
+/// `ConvexPolygon` has at least three vertices, a positive area and turns left at every vertex.
+///
+/// ```
+/// use coverage_control::geometry::ConvexPolygon;
+/// use nalgebra::Point2;
+///
+/// let square = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
+/// assert_eq!(square.area(), 100.0);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexPolygon {
+    vertices: Vec<Point2<f64>>,
+}
+
+/// Relative tolerance under which three vertices count as collinear.
+const COLLINEAR_REL: f64 = 1e-12;
+
+impl ConvexPolygon {
+    /// Validates and normalises a convex polygon.
+    ///
+    /// Accepts either orientation (clockwise input is reversed), drops repeated vertices and
+    /// vertices lying on the segment between their neighbours, and rejects the rest:
+    /// [`Error::NonFinite`] for a NaN or infinite coordinate, [`Error::TooFewVertices`] when
+    /// fewer than three usable vertices remain, [`Error::DegenerateRegion`] for zero area and
+    /// [`Error::NonConvex`] for a reflex vertex or a self-overlapping outline.
+    pub fn new(vertices: Vec<Point2<f64>>) -> Result<Self> {
+        for (i, v) in vertices.iter().enumerate() {
+            ensure_finite_point(format!("vertex {i}"), v)?;
+        }
+        let scale = vertices
+            .iter()
+            .map(|v| v.x.abs().max(v.y.abs()))
+            .fold(1.0_f64, f64::max);
+        let eps = COLLINEAR_REL * scale * scale;
+
+        // Keep the caller's indices alongside, so errors can name them.
+        let mut pts: Vec<(usize, Point2<f64>)> = Vec::with_capacity(vertices.len());
+        for (i, v) in vertices.iter().enumerate() {
+            if pts.last().is_none_or(|(_, p)| (v - p).norm() > scale * 1e-14) {
+                pts.push((i, *v));
+            }
+        }
+        while pts.len() > 1 && (pts[0].1 - pts[pts.len() - 1].1).norm() <= scale * 1e-14 {
+            pts.pop();
+        }
+        let area2 = signed_area2(pts.iter().map(|(_, p)| *p));
+        if pts.len() >= 3 && area2.abs() <= eps {
+            return Err(Error::DegenerateRegion { area: area2 / 2.0 });
+        }
+        if area2 < 0.0 {
+            pts.reverse();
+        }
+        // Remove collinear vertices until none is left (each pass is O(n)).
+        loop {
+            let n = pts.len();
+            if n < 3 {
+                return Err(Error::TooFewVertices { count: n });
+            }
+            let before = n;
+            let mut kept = Vec::with_capacity(n);
+            for k in 0..n {
+                let prev = pts[(k + n - 1) % n].1;
+                let (idx, cur) = pts[k];
+                let next = pts[(k + 1) % n].1;
+                let turn = cross(&(cur - prev), &(next - cur));
+                if turn.abs() <= eps {
+                    continue;
+                }
+                if turn < 0.0 {
+                    return Err(Error::NonConvex { index: idx });
+                }
+                kept.push((idx, cur));
+            }
+            pts = kept;
+            if pts.len() == before {
+                break;
+            }
+        }
+        // Left turns everywhere still allow a star that winds twice: total turning must be 2π.
+        let n = pts.len();
+        let mut turning = 0.0;
+        for k in 0..n {
+            let a = pts[(k + n - 1) % n].1;
+            let b = pts[k].1;
+            let c = pts[(k + 1) % n].1;
+            let (u, w) = (b - a, c - b);
+            turning += cross(&u, &w).atan2(u.dot(&w));
+        }
+        if turning > 3.0 * std::f64::consts::PI {
+            return Err(Error::NonConvex { index: pts[0].0 });
+        }
+        Ok(Self {
+            vertices: pts.into_iter().map(|(_, p)| p).collect(),
+        })
+    }
+
+    /// The axis-aligned rectangle with opposite corners `min` and `max`.
+    ///
+    /// Fails with [`Error::DegenerateRegion`] when the rectangle has no area.
+    pub fn rectangle(min: Point2<f64>, max: Point2<f64>) -> Result<Self> {
+        ensure_finite_point("rectangle min", &min)?;
+        ensure_finite_point("rectangle max", &max)?;
+        let (x0, x1) = (min.x.min(max.x), min.x.max(max.x));
+        let (y0, y1) = (min.y.min(max.y), min.y.max(max.y));
+        if x1 - x0 <= 0.0 || y1 - y0 <= 0.0 {
+            return Err(Error::DegenerateRegion {
+                area: (x1 - x0) * (y1 - y0),
+            });
+        }
+        Self::new(vec![
+            Point2::new(x0, y0),
+            Point2::new(x1, y0),
+            Point2::new(x1, y1),
+            Point2::new(x0, y1),
+        ])
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[Point2<f64>] {
+        &self.vertices
+    }
+
+    /// The area, by the shoelace formula A = ½ Σ (xₖ yₖ₊₁ − xₖ₊₁ yₖ).
+    pub fn area(&self) -> f64 {
+        signed_area2(self.vertices.iter().copied()) / 2.0
+    }
+
+    /// Whether `p` lies inside or on the boundary: left of (or on) every directed edge.
+    pub fn contains(&self, p: &Point2<f64>) -> bool {
+        let n = self.vertices.len();
+        (0..n).all(|k| {
+            let a = self.vertices[k];
+            let b = self.vertices[(k + 1) % n];
+            cross(&(b - a), &(p - a)) >= -1e-12 * (b - a).norm()
+        })
+    }
+}
+
+/// z component of the cross product of two plane vectors.
+pub(crate) fn cross(a: &nalgebra::Vector2<f64>, b: &nalgebra::Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Twice the signed area of a closed polygon (positive when counter-clockwise).
+pub(crate) fn signed_area2(points: impl Iterator<Item = Point2<f64>> + Clone) -> f64 {
+    let first = points.clone().next();
+    let mut sum = 0.0;
+    let mut prev: Option<Point2<f64>> = None;
+    for p in points {
+        if let Some(q) = prev {
+            sum += q.x * p.y - p.x * q.y;
+        }
+        prev = Some(p);
+    }
+    if let (Some(last), Some(first)) = (prev, first) {
+        sum += last.x * first.y - first.x * last.y;
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point2<f64> {
+        Point2::new(x, y)
+    }
+
+    #[test]
+    fn clockwise_input_is_reoriented_and_cleaned() {
+        let poly = ConvexPolygon::new(vec![
+            p(0.0, 0.0),
+            p(0.0, 2.0),
+            p(0.0, 2.0),
+            p(2.0, 2.0),
+            p(2.0, 1.0), // collinear
+            p(2.0, 0.0),
+        ])
+        .unwrap();
+        assert_eq!(poly.vertices().len(), 4);
+        assert!((poly.area() - 4.0).abs() < 1e-12);
+        assert!(poly.contains(&p(1.0, 1.0)));
+        assert!(poly.contains(&p(2.0, 1.0)));
+        assert!(!poly.contains(&p(2.1, 1.0)));
+    }
+
+    #[test]
+    fn rejects_bad_polygons() {
+        assert!(matches!(
+            ConvexPolygon::new(vec![p(0.0, 0.0), p(1.0, 0.0)]),
+            Err(Error::TooFewVertices { count: 2 })
+        ));
+        assert!(matches!(
+            ConvexPolygon::new(vec![p(0.0, 0.0), p(1.0, 1.0), p(2.0, 2.0)]),
+            Err(Error::DegenerateRegion { .. })
+        ));
+        assert!(matches!(
+            ConvexPolygon::new(vec![p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.5), p(2.0, 2.0), p(0.0, 2.0)]),
+            Err(Error::NonConvex { index: 2 })
+        ));
+        assert!(matches!(
+            ConvexPolygon::new(vec![p(0.0, 0.0), p(f64::NAN, 0.0), p(1.0, 1.0)]),
+            Err(Error::NonFinite { .. })
+        ));
+        // A pentagram: left turns everywhere, but it winds twice.
+        let star: Vec<_> = (0..5)
+            .map(|k| {
+                let t = std::f64::consts::TAU * (2 * k) as f64 / 5.0;
+                p(t.cos(), t.sin())
+            })
+            .collect();
+        assert!(matches!(ConvexPolygon::new(star), Err(Error::NonConvex { .. })));
+    }
+}
