@@ -79,6 +79,21 @@ impl Cell {
         signed_area2(self.vertices.iter().copied()) / 2.0
     }
 
+    /// The diameter: the largest distance between two points of the cell (0 when empty).
+    ///
+    /// For a polygon this is the largest distance between two vertices, which is also the
+    /// diameter of its convex hull.
+    pub fn diameter(&self) -> f64 {
+        let v = &self.vertices;
+        let mut best2 = 0.0_f64;
+        for (k, a) in v.iter().enumerate() {
+            for b in &v[k + 1..] {
+                best2 = best2.max((a - b).norm_squared());
+            }
+        }
+        best2.sqrt()
+    }
+
     /// Whether `p` lies in the closed cell, by the winding number of the boundary about `p`.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
         let n = self.vertices.len();
@@ -131,6 +146,7 @@ mod tests {
         assert!(c.contains(&Point2::new(1.0, 1.5)));
         assert!(!c.contains(&Point2::new(1.5, 1.5)));
         assert!(!c.is_empty());
+        assert!((c.diameter() - 8.0_f64.sqrt()).abs() < 1e-12);
         assert!(Cell::empty(CellKind::Guaranteed, Point2::origin()).is_empty());
     }
 }

@@ -46,7 +46,10 @@ impl ConvexPolygon {
         // Keep the caller's indices alongside, so errors can name them.
         let mut pts: Vec<(usize, Point2<f64>)> = Vec::with_capacity(vertices.len());
         for (i, v) in vertices.iter().enumerate() {
-            if pts.last().is_none_or(|(_, p)| (v - p).norm() > scale * 1e-14) {
+            if pts
+                .last()
+                .is_none_or(|(_, p)| (v - p).norm() > scale * 1e-14)
+            {
                 pts.push((i, *v));
             }
         }
@@ -205,7 +208,13 @@ mod tests {
             Err(Error::DegenerateRegion { .. })
         ));
         assert!(matches!(
-            ConvexPolygon::new(vec![p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.5), p(2.0, 2.0), p(0.0, 2.0)]),
+            ConvexPolygon::new(vec![
+                p(0.0, 0.0),
+                p(2.0, 0.0),
+                p(1.0, 0.5),
+                p(2.0, 2.0),
+                p(0.0, 2.0)
+            ]),
             Err(Error::NonConvex { index: 2 })
         ));
         assert!(matches!(
@@ -219,6 +228,9 @@ mod tests {
                 p(t.cos(), t.sin())
             })
             .collect();
-        assert!(matches!(ConvexPolygon::new(star), Err(Error::NonConvex { .. })));
+        assert!(matches!(
+            ConvexPolygon::new(star),
+            Err(Error::NonConvex { .. })
+        ));
     }
 }
