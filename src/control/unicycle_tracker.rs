@@ -1,0 +1,151 @@
+//! Turning a desired planar velocity into unicycle commands (v, ω).
+
+use nalgebra::{Vector2, Vector3};
+
+use crate::error::{Result, ensure_finite, ensure_positive};
+
+/// Limits and gain of [`UnicycleTracker`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerLimits {
+    /// Largest forward speed |v| (m/s). Default 1.0, a small ground robot.
+    pub max_speed: f64,
+    /// Largest turn rate |ω| (rad/s). Default 2.0: a full turn-around in about 1.6 s.
+    pub max_turn_rate: f64,
+    /// Proportional gain on the heading error (1/s). Default 2.0: the heading error decays
+    /// with time constant 0.5 s, a few control periods at the usual 10 Hz.
+    pub heading_gain: f64,
+    /// Whether the robot may drive backwards when the target lies behind it. Default false:
+    /// forward-only robots turn on the spot instead.
+    pub allow_reverse: bool,
+}
+
+impl Default for TrackerLimits {
+    fn default() -> Self {
+        Self {
+            max_speed: 1.0,
+            max_turn_rate: 2.0,
+            heading_gain: 2.0,
+            allow_reverse: false,
+        }
+    }
+}
+
+/// A heading-error controller for a unicycle tracking a desired world-frame velocity $u$.
+///
+/// With heading error $e = \operatorname{wrap}(\operatorname{atan2}(u_y, u_x) - \theta)$,
+/// $$v = \operatorname{sat}_{v_{max}}(|u| \cos e),\qquad
+///   \omega = \operatorname{sat}_{\omega_{max}}(k\, e),$$
+/// so the robot drives at the speed of $u$ projected on its heading and turns toward $u$; a
+/// forward-only robot gets $v = 0$ while the target lies behind it. With `allow_reverse` a
+/// target behind is tracked backwards (the error is taken to the reversed heading).
+///
+/// ```
+/// use coverage_control::control::{TrackerLimits, UnicycleTracker};
+/// use nalgebra::{Vector2, Vector3};
+///
+/// let tracker = UnicycleTracker::new(TrackerLimits::default())?;
+/// // Heading along +x, asked to go along +x at 0.5 m/s: drive straight.
+/// let (v, w) = tracker.command(&Vector3::new(0.0, 0.0, 0.0), &Vector2::new(0.5, 0.0))?;
+/// assert!((v - 0.5).abs() < 1e-12 && w.abs() < 1e-12);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnicycleTracker {
+    limits: TrackerLimits,
+}
+
+impl UnicycleTracker {
+    /// A tracker with validated limits (each finite and > 0).
+    pub fn new(limits: TrackerLimits) -> Result<Self> {
+        ensure_positive("max_speed", limits.max_speed)?;
+        ensure_positive("max_turn_rate", limits.max_turn_rate)?;
+        ensure_positive("heading_gain", limits.heading_gain)?;
+        Ok(Self { limits })
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &TrackerLimits {
+        &self.limits
+    }
+
+    /// The command (v, ω) for a robot at `pose` = (x, y, θ) asked to move at `velocity`.
+    ///
+    /// A zero desired velocity gives (0, 0). Non-finite input is an [`crate::Error::NonFinite`].
+    pub fn command(&self, pose: &Vector3<f64>, velocity: &Vector2<f64>) -> Result<(f64, f64)> {
+        ensure_finite("pose heading", pose.z)?;
+        ensure_finite("velocity x", velocity.x)?;
+        ensure_finite("velocity y", velocity.y)?;
+        let speed = velocity.norm();
+        if speed == 0.0 {
+            return Ok((0.0, 0.0));
+        }
+        let mut error = wrap_angle(velocity.y.atan2(velocity.x) - pose.z);
+        let mut sign = 1.0;
+        if self.limits.allow_reverse && error.abs() > std::f64::consts::FRAC_PI_2 {
+            error = wrap_angle(error + std::f64::consts::PI);
+            sign = -1.0;
+        }
+        let forward = (speed * error.cos()).max(0.0).min(self.limits.max_speed);
+        let omega = (self.limits.heading_gain * error)
+            .clamp(-self.limits.max_turn_rate, self.limits.max_turn_rate);
+        Ok((sign * forward, omega))
+    }
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(angle: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let mut a = angle.rem_euclid(2.0 * pi);
+    if a > pi {
+        a -= 2.0 * pi;
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn wraps_into_half_open_interval() {
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turns_toward_target_and_respects_limits() {
+        let t = UnicycleTracker::new(TrackerLimits::default()).unwrap();
+        let pose = Vector3::new(0.0, 0.0, 0.0);
+        // Target to the left: turn left, drive at the projected speed.
+        let (v, w) = t.command(&pose, &Vector2::new(1.0, 1.0)).unwrap();
+        assert!((v - 1.0).abs() < 1e-12, "{v}"); // √2 cos 45° = 1, at the limit
+        assert!((w - 2.0 * PI / 4.0).abs() < 1e-12, "{w}"); // k e = 2 · π/4, within the limit
+        // Far too fast: saturated.
+        let (v, _) = t.command(&pose, &Vector2::new(10.0, 0.0)).unwrap();
+        assert_eq!(v, 1.0);
+        // Behind: a forward-only robot turns in place.
+        let (v, w) = t.command(&pose, &Vector2::new(-1.0, 0.1)).unwrap();
+        assert_eq!(v, 0.0);
+        assert_eq!(w, 2.0); // error ≈ π − 0.1, so k e saturates at +2
+        // With reverse allowed it backs up instead.
+        let r = UnicycleTracker::new(TrackerLimits {
+            allow_reverse: true,
+            ..Default::default()
+        })
+        .unwrap();
+        let (v, w) = r.command(&pose, &Vector2::new(-0.5, 0.0)).unwrap();
+        assert!((v + 0.5).abs() < 1e-12 && w.abs() < 1e-12);
+        assert_eq!(t.command(&pose, &Vector2::zeros()).unwrap(), (0.0, 0.0));
+        assert!(t.command(&pose, &Vector2::new(f64::NAN, 0.0)).is_err());
+        assert!(
+            UnicycleTracker::new(TrackerLimits {
+                max_speed: -1.0,
+                ..Default::default()
+            })
+            .is_err()
+        );
+    }
+}
