@@ -126,12 +126,24 @@ impl MomentumDescent {
     /// A non-finite gradient is rejected with [`Error::NonFinite`] and leaves the state as it
     /// was.
     pub fn step(&mut self, gradient: &Vector2<f64>) -> Result<Vector2<f64>> {
+        self.step_within(gradient, f64::INFINITY)
+    }
+
+    /// As [`step`](Self::step), with the step also clipped to `limit` (for instance the speed
+    /// limit times this period's length); the stored momentum is the clipped step, the one the
+    /// robot can actually take. A NaN `limit` counts as no limit.
+    pub fn step_within(&mut self, gradient: &Vector2<f64>, limit: f64) -> Result<Vector2<f64>> {
         ensure_finite("gradient x", gradient.x)?;
         ensure_finite("gradient y", gradient.y)?;
+        let limit = if limit.is_nan() {
+            self.gains.max_step
+        } else {
+            self.gains.max_step.min(limit.max(0.0))
+        };
         let mut w = self.gains.momentum * self.velocity - self.gains.step_size * gradient;
         let len = w.norm();
-        if len > self.gains.max_step {
-            w *= self.gains.max_step / len;
+        if len > limit {
+            w *= limit / len;
         }
         self.velocity = w;
         Ok(w)
@@ -198,6 +210,9 @@ mod tests {
         let mut d = MomentumDescent::new(g).unwrap();
         let w = d.step(&Vector2::new(-100.0, 0.0)).unwrap();
         assert!((w.norm() - 0.05).abs() < 1e-15);
+        let w = d.step_within(&Vector2::new(-100.0, 0.0), 0.01).unwrap();
+        assert!((w.norm() - 0.01).abs() < 1e-15);
+        assert_eq!(d.velocity(), w);
         assert!(iterations(g, 1e-6) < 1000);
     }
 

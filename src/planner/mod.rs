@@ -1,4 +1,54 @@
-//! The [`Planner`] abstraction that composes estimation, geometry, coverage and control into
-//! one step per control period.
+//! The [`Planner`] trait, which composes estimation, geometry, coverage and control into one
+//! step per control period, and its two implementations: [`GuaranteedCoverage`] (the paper)
+//! and [`Lloyd`] (the Cortés et al. 2004 baseline).
 //!
-//! Not yet implemented: see the project's issue on the `planner` layer.
+//! A user drives a planner with the robots' own data only — odometry, range-bearing
+//! observations and the period length — and gets back a command and a report per robot. No
+//! ground truth is involved: the same loop runs on real robots and in
+//! [`sim`](crate::sim).
+//!
+//! The team-level planners are a convenience. A robot computing its own share on board uses
+//! the same public pieces: its [`EkfSlam`](crate::estimation::EkfSlam), the disks its
+//! neighbours broadcast, [`guaranteed_cell`](crate::geometry::guaranteed_cell) and
+//! [`dual_guaranteed_cell`](crate::geometry::dual_guaranteed_cell), [`moments`](crate::coverage::moments),
+//! [`MomentumDescent`](crate::control::MomentumDescent) and
+//! [`UnicycleTracker`](crate::control::UnicycleTracker).
+
+mod command;
+mod guaranteed;
+mod lloyd;
+mod step;
+mod team;
+
+use nalgebra::{Matrix3, Vector3};
+
+pub use guaranteed::{GuaranteedCoverage, GuaranteedCoverageOptions};
+pub use lloyd::{Lloyd, LloydOptions};
+pub use step::{RobotCommand, RobotId, RobotInput, RobotReport, StepInput, StepOutput};
+
+use crate::error::Result;
+
+/// A coverage planner for a team, driven one control period at a time.
+///
+/// Robots may join ([`add_robot`](Planner::add_robot)) and leave
+/// ([`remove_robot`](Planner::remove_robot)) between steps. Each [`step`](Planner::step) takes
+/// every robot's odometry and observations for the period that ended and returns the commands
+/// for the next one. Errors in the input (an unknown or missing robot, a non-finite value,
+/// `dt` ≤ 0) are found before any state changes.
+pub trait Planner {
+    /// A short human-readable name, used in plots and tables.
+    fn name(&self) -> &str;
+
+    /// The robots in the team, in the order they were added.
+    fn robot_ids(&self) -> Vec<RobotId>;
+
+    /// Adds robot `id` with initial pose belief N(`pose`, `covariance`). Fails if `id` is
+    /// already in the team or the belief is invalid.
+    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()>;
+
+    /// Removes robot `id`. Fails if it is not in the team.
+    fn remove_robot(&mut self, id: RobotId) -> Result<()>;
+
+    /// One control period: estimation, partition, coverage, control.
+    fn step(&mut self, input: &StepInput) -> Result<StepOutput>;
+}

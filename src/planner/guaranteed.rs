@@ -1,0 +1,350 @@
+//! The paper's planner: EKF-SLAM per robot, guaranteed Voronoi cells, momentum descent.
+
+use nalgebra::{Matrix3, Point2, Vector2, Vector3};
+
+use super::Planner;
+use super::command::steer;
+use super::step::{RobotId, RobotReport, StepInput, StepOutput};
+use super::team::{Team, disks, partition_sites};
+use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
+use crate::coverage::{
+    DEFAULT_REL_TOL, Density, Moments, centroid_error_bound_from_moments, expected_cell_cost,
+    moments_with_tolerance,
+};
+use crate::error::{Error, Result, ensure_non_negative, ensure_positive};
+use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
+use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
+
+/// Settings of [`GuaranteedCoverage`]. Every field has a documented default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuaranteedCoverageOptions {
+    /// Probability that a robot's true position lies in its disk. Default 0.99: the disk
+    /// radius is $\sqrt{\chi^2_2(0.99)\,\lambda_{\max}} \approx 3.03\sqrt{\lambda_{\max}}$, so
+    /// about one step in a hundred per robot breaks the guarantee.
+    pub confidence: f64,
+    /// Largest chord error of the hyperbolic arcs, in region units. Default 1e-3: a
+    /// millimetre in a metre-scale region, far below localization error.
+    pub arc_tolerance: f64,
+    /// Relative accuracy of the cell moments. Default [`DEFAULT_REL_TOL`].
+    pub moment_tolerance: f64,
+    /// Momentum descent gains; see [`MomentumGains`] for why the defaults are what they are.
+    /// The step is also clipped to the tracker's speed limit times `dt`.
+    pub gains: MomentumGains,
+    /// Speed and turn limits of the robots.
+    pub tracker: TrackerLimits,
+    /// Whether observations update the filters. Default true; false gives the odometry-only
+    /// ablation, where uncertainty grows without bound.
+    pub use_landmarks: bool,
+    /// Weight λ of the Proposition 1 centroid-error term in each robot's objective. Default 0:
+    /// the term is reported every step, but its position gradient (central differences of
+    /// robot i's own gV and dgV, four extra cell evaluations per robot) is only computed
+    /// when λ > 0.
+    pub centroid_error_weight: f64,
+    /// Association and gating of the filters.
+    pub slam: SlamOptions,
+}
+
+impl Default for GuaranteedCoverageOptions {
+    fn default() -> Self {
+        Self {
+            confidence: 0.99,
+            arc_tolerance: 1e-3,
+            moment_tolerance: DEFAULT_REL_TOL,
+            gains: MomentumGains::default(),
+            tracker: TrackerLimits::default(),
+            use_landmarks: true,
+            centroid_error_weight: 0.0,
+            slam: SlamOptions::default(),
+        }
+    }
+}
+
+impl GuaranteedCoverageOptions {
+    fn validate(&self) -> Result<()> {
+        if !(self.confidence > 0.0 && self.confidence < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "confidence".into(),
+                reason: format!("must lie in (0, 1), got {}", self.confidence),
+            });
+        }
+        ensure_positive("arc_tolerance", self.arc_tolerance)?;
+        ensure_positive("moment_tolerance", self.moment_tolerance)?;
+        ensure_non_negative("centroid_error_weight", self.centroid_error_weight)?;
+        self.gains.validate()?;
+        UnicycleTracker::new(self.tracker)?;
+        Ok(())
+    }
+}
+
+/// Coverage under localization uncertainty, the method of the paper.
+///
+/// Each step, for every robot $i$:
+/// 1. **Inner layer** — its EKF-SLAM predicts with the odometry and fuses its range-bearing
+///    observations ([`EkfSlam`](crate::estimation::EkfSlam)).
+/// 2. Its belief $\mathcal N(\mu_i, \Sigma_i)$ becomes the disk $D_i = (\mu_i, r_i)$,
+///    $r_i = \sqrt{\chi^2_2(p)\lambda_{\max}(\Sigma_i)}$ (an estimate outside the region is
+///    projected onto it first).
+/// 3. The disks give $gV_i \subseteq V_i \subseteq dgV_i$
+///    ([`Partitioner::guaranteed_and_dual_cells_into`]).
+/// 4. **Outer layer** — robot $i$'s objective is its share of the expected cost
+///    $\mathcal H(b) = \sum_i \int_{gV_i}|q-\mu_i|^2\varphi + \operatorname{tr}(\Sigma_i)\, m_{gV_i}$
+///    plus $\lambda$ times the Proposition 1 bound $d_m(dgV_i)(1 - m_{gV_i}/m_{dgV_i})$.
+///    The gradient of the first part is $2 m_{gV_i}(\mu_i - c_{gV_i})$ (the cell held fixed,
+///    as in Lloyd's method; the boundary terms cancel for Voronoi-like partitions), scaled by
+///    the inverse Hessian $1/(2 m_{gV_i})$ so that it reads $\mu_i - c_{gV_i}$; the gradient of
+///    the second part is taken by central differences of robot $i$'s own cells (only when
+///    $\lambda > 0$).
+/// 5. [`MomentumDescent`](crate::control::MomentumDescent) turns the gradient into a step
+///    $w$, clipped to the speed limit times `dt`; the desired velocity $w/\Delta t$ goes
+///    through [`UnicycleTracker`] to $(v, \omega)$.
+///
+/// A robot whose gV cell is empty (its disk meets a neighbour's) steers toward the centroid of
+/// its dgV cell, which always contains its disk centre: that moves it away from the crowd
+/// until the disks separate. Its report then has `centroid: None`.
+///
+/// ```
+/// use coverage_control::coverage::Gaussian;
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use coverage_control::planner::{
+///     GuaranteedCoverage, GuaranteedCoverageOptions, Planner, RobotInput, StepInput,
+/// };
+/// use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
+/// let density = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())?;
+/// let motion = Unicycle::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.005)))?;
+/// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.001)), 4.0, 6.3)?;
+/// let mut planner = GuaranteedCoverage::new(
+///     region, density, motion, sensor, GuaranteedCoverageOptions::default())?;
+/// planner.add_robot(0, Vector3::new(8.0, 8.0, 0.0), Matrix3::identity() * 1e-4)?;
+/// planner.add_robot(1, Vector3::new(6.0, 9.0, 0.0), Matrix3::identity() * 1e-4)?;
+///
+/// let input = StepInput {
+///     dt: 0.1,
+///     robots: vec![RobotInput::new(0, Vector2::zeros()), RobotInput::new(1, Vector2::zeros())],
+/// };
+/// let out = planner.step(&input)?;
+/// // Both robots head toward the density's peak at (2, 2).
+/// assert!(out.reports.iter().all(|r| r.target.x < r.pose.x));
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct GuaranteedCoverage<D> {
+    region: ConvexPolygon,
+    density: D,
+    motion: Unicycle,
+    sensor: RangeBearing,
+    options: GuaranteedCoverageOptions,
+    tracker: UnicycleTracker,
+    team: Team,
+    partitioner: Partitioner,
+    gv: Vec<Cell>,
+    dgv: Vec<Cell>,
+}
+
+impl<D: Density> GuaranteedCoverage<D> {
+    /// A planner with no robots yet.
+    ///
+    /// Fails with [`Error::InvalidParameter`], [`Error::NonPositive`] or
+    /// [`Error::NonFinite`] for bad options.
+    pub fn new(
+        region: ConvexPolygon,
+        density: D,
+        motion: Unicycle,
+        sensor: RangeBearing,
+        options: GuaranteedCoverageOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let tracker = UnicycleTracker::new(options.tracker)?;
+        Ok(Self {
+            region,
+            density,
+            motion,
+            sensor,
+            options,
+            tracker,
+            team: Team::default(),
+            partitioner: Partitioner::new(),
+            gv: Vec::new(),
+            dgv: Vec::new(),
+        })
+    }
+
+    /// The settings.
+    pub fn options(&self) -> &GuaranteedCoverageOptions {
+        &self.options
+    }
+
+    /// The region.
+    pub fn region(&self) -> &ConvexPolygon {
+        &self.region
+    }
+
+    /// The density.
+    pub fn density(&self) -> &D {
+        &self.density
+    }
+
+    /// Robot `id`'s filter, if it is in the team.
+    pub fn filter(&self, id: RobotId) -> Option<&crate::estimation::EkfSlam> {
+        self.team
+            .members
+            .iter()
+            .find(|m| m.id == id)
+            .map(|m| &m.slam)
+    }
+
+    /// Moments of a cell at the planner's accuracy.
+    fn moments(&self, cell: &Cell) -> Result<Moments> {
+        moments_with_tolerance(cell, &self.density, self.options.moment_tolerance)
+    }
+
+    /// Proposition 1 bound of robot `i` with its centre moved to `centre`, from its own cells.
+    fn bound_at(&mut self, i: usize, disks: &[Disk], centre: Point2<f64>) -> Result<f64> {
+        let mut moved = disks.to_vec();
+        moved[i] = Disk::new(centre, disks[i].radius())?;
+        let tol = self.options.arc_tolerance;
+        let g = self
+            .partitioner
+            .guaranteed_cell(i, &self.region, &moved, tol)?;
+        let d = self
+            .partitioner
+            .dual_guaranteed_cell(i, &self.region, &moved, tol)?;
+        let (mg, md) = (self.moments(&g)?, self.moments(&d)?);
+        centroid_error_bound_from_moments(&mg, &md, d.diameter())
+    }
+
+    /// Central-difference gradient of the bound in robot `i`'s centre; a side that would leave
+    /// the region falls back to a one-sided difference.
+    fn bound_gradient(&mut self, i: usize, disks: &[Disk], at_centre: f64) -> Result<Vector2<f64>> {
+        let h = (self.options.arc_tolerance * 10.0).max(1e-6 * self.region.diameter());
+        let c = disks[i].center();
+        let mut g = Vector2::zeros();
+        for axis in 0..2 {
+            let mut e = Vector2::zeros();
+            e[axis] = h;
+            let (plus, minus) = (c + e, c - e);
+            let fp = if self.region.contains(&plus) {
+                Some(self.bound_at(i, disks, plus)?)
+            } else {
+                None
+            };
+            let fm = if self.region.contains(&minus) {
+                Some(self.bound_at(i, disks, minus)?)
+            } else {
+                None
+            };
+            g[axis] = match (fp, fm) {
+                (Some(p), Some(m)) => (p - m) / (2.0 * h),
+                (Some(p), None) => (p - at_centre) / h,
+                (None, Some(m)) => (at_centre - m) / h,
+                (None, None) => 0.0,
+            };
+        }
+        Ok(g)
+    }
+}
+
+impl<D: Density> Planner for GuaranteedCoverage<D> {
+    fn name(&self) -> &str {
+        "guaranteed Voronoi + momentum (proposed)"
+    }
+
+    fn robot_ids(&self) -> Vec<RobotId> {
+        self.team.ids()
+    }
+
+    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()> {
+        self.team.add(
+            id,
+            pose,
+            covariance,
+            &self.motion,
+            &self.sensor,
+            self.options.slam,
+            self.options.gains,
+        )
+    }
+
+    fn remove_robot(&mut self, id: RobotId) -> Result<()> {
+        self.team.remove(id)
+    }
+
+    fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
+        let order = self.team.check(input)?;
+        let estimates = self
+            .team
+            .estimate(input, &order, self.options.use_landmarks)?;
+        let (sites, moved) = partition_sites(
+            &self.region,
+            estimates
+                .iter()
+                .map(|e| self.team.members[e.member].slam.position()),
+        )?;
+        let disks = disks(&self.team, &estimates, &sites, Some(self.options.confidence))?;
+        let (mut gv, mut dgv) = (std::mem::take(&mut self.gv), std::mem::take(&mut self.dgv));
+        let partitioned = self.partitioner.guaranteed_and_dual_cells_into(
+            &self.region,
+            &disks,
+            self.options.arc_tolerance,
+            &mut gv,
+            &mut dgv,
+        );
+        let result = partitioned.and_then(|()| self.plan(input, &estimates, &disks, &moved, &gv, &dgv));
+        self.gv = gv;
+        self.dgv = dgv;
+        result
+    }
+}
+
+impl<D: Density> GuaranteedCoverage<D> {
+    /// Steps 4 and 5 for every robot, once the cells are known.
+    fn plan(
+        &mut self,
+        input: &StepInput,
+        estimates: &[super::team::Estimate],
+        disks: &[Disk],
+        moved: &[bool],
+        gv: &[Cell],
+        dgv: &[Cell],
+    ) -> Result<StepOutput> {
+        let mut out = StepOutput::default();
+        for (i, e) in estimates.iter().enumerate() {
+            let (mg, md) = (self.moments(&gv[i])?, self.moments(&dgv[i])?);
+            let bound = centroid_error_bound_from_moments(&mg, &md, dgv[i].diameter())?;
+            let mean = disks[i].center();
+            let member = &self.team.members[e.member];
+            let expected = expected_cell_cost(&mg, &mean, &member.slam.position_covariance())?;
+            let centroid = mg.centroid();
+            // An empty gV cell: head for the dgV centroid, which moves the robot off the crowd.
+            let target = centroid.or_else(|| md.centroid()).unwrap_or(mean);
+            // With Nesterov momentum the gradient is taken at the look-ahead point.
+            let mut gradient = member.descent.lookahead(&mean) - target;
+            if self.options.centroid_error_weight > 0.0 {
+                let gb = self.bound_gradient(i, disks, bound)?;
+                gradient += self.options.centroid_error_weight * gb;
+            }
+            let member = &mut self.team.members[e.member];
+            let command = steer(member, &self.tracker, &gradient, input.dt)?;
+            out.expected_cost += expected;
+            out.commands.push(command);
+            out.reports.push(RobotReport {
+                id: member.id,
+                pose: member.slam.pose(),
+                pose_covariance: member.slam.pose_covariance(),
+                disk: disks[i],
+                projected: moved[i],
+                cell: gv[i].clone(),
+                outer_cell: Some(dgv[i].clone()),
+                centroid,
+                target,
+                centroid_error_bound: bound,
+                expected_cost: expected,
+                fused: e.fused,
+                gated_out: e.gated_out,
+            });
+        }
+        Ok(out)
+    }
+}

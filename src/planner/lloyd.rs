@@ -1,0 +1,191 @@
+//! The baseline: Lloyd's method of Cortés et al. (2004) on the point estimates.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::Planner;
+use super::command::steer;
+use super::step::{RobotId, RobotReport, StepInput, StepOutput};
+use super::team::{Team, disks, partition_sites};
+use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
+use crate::coverage::{DEFAULT_REL_TOL, Density, moments_with_tolerance};
+use crate::error::{Result, ensure_positive};
+use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
+use crate::geometry::{ConvexPolygon, Partitioner};
+
+/// Settings of [`Lloyd`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LloydOptions {
+    /// Fraction of the way to the centroid taken per step, $k$ in
+    /// $p \leftarrow p + k (c_{V_i} - p)$. Default 0.3, the same step size as
+    /// [`MomentumGains::default`], so the comparison with [`GuaranteedCoverage`](super::GuaranteedCoverage)
+    /// isolates the partition and the momentum.
+    pub gain: f64,
+    /// Relative accuracy of the cell moments. Default [`DEFAULT_REL_TOL`].
+    pub moment_tolerance: f64,
+    /// Speed and turn limits of the robots.
+    pub tracker: TrackerLimits,
+    /// Whether observations update the filters (default true). The robots localise exactly as
+    /// in the proposed method; Lloyd only ignores the uncertainty when partitioning.
+    pub use_landmarks: bool,
+    /// Association and gating of the filters.
+    pub slam: SlamOptions,
+}
+
+impl Default for LloydOptions {
+    fn default() -> Self {
+        Self {
+            gain: MomentumGains::default().step_size,
+            moment_tolerance: DEFAULT_REL_TOL,
+            tracker: TrackerLimits::default(),
+            use_landmarks: true,
+            slam: SlamOptions::default(),
+        }
+    }
+}
+
+/// Cortés, Martínez, Karataş and Bullo (2004): each robot moves toward the centroid of its
+/// ordinary Voronoi cell, computed from the point estimates as if they were exact.
+///
+/// The robots run the same EKF-SLAM as in [`GuaranteedCoverage`](super::GuaranteedCoverage);
+/// the step is $w = -k(\mu_i - c_{V_i})$ (no momentum), clipped to the speed limit, tracked by
+/// the same unicycle controller. Reports carry the Voronoi cell, a zero-radius disk, no outer
+/// cell and a zero centroid-error bound; `expected_cost` is the Voronoi cost about the
+/// estimates.
+///
+/// ```
+/// use coverage_control::coverage::Uniform;
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use coverage_control::planner::{Lloyd, LloydOptions, Planner, RobotInput, StepInput};
+/// use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let mut lloyd = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
+/// lloyd.add_robot(7, Vector3::new(0.2, 0.5, 0.0), Matrix3::zeros())?;
+/// let out = lloyd.step(&StepInput { dt: 0.1, robots: vec![RobotInput::new(7, Vector2::zeros())] })?;
+/// // Alone, the robot's cell is the whole region and it heads for the middle.
+/// assert!((out.reports[0].target - Point2::new(1.0, 0.5)).norm() < 1e-9);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Lloyd<D> {
+    region: ConvexPolygon,
+    density: D,
+    motion: Unicycle,
+    sensor: RangeBearing,
+    options: LloydOptions,
+    tracker: UnicycleTracker,
+    team: Team,
+    partitioner: Partitioner,
+}
+
+impl<D: Density> Lloyd<D> {
+    /// A planner with no robots yet. Fails for a gain that is not finite and positive, or
+    /// bad tracker limits.
+    pub fn new(
+        region: ConvexPolygon,
+        density: D,
+        motion: Unicycle,
+        sensor: RangeBearing,
+        options: LloydOptions,
+    ) -> Result<Self> {
+        ensure_positive("gain", options.gain)?;
+        ensure_positive("moment_tolerance", options.moment_tolerance)?;
+        let tracker = UnicycleTracker::new(options.tracker)?;
+        Ok(Self {
+            region,
+            density,
+            motion,
+            sensor,
+            options,
+            tracker,
+            team: Team::default(),
+            partitioner: Partitioner::new(),
+        })
+    }
+
+    /// The settings.
+    pub fn options(&self) -> &LloydOptions {
+        &self.options
+    }
+
+    fn gains(&self) -> MomentumGains {
+        MomentumGains {
+            step_size: self.options.gain,
+            momentum: 0.0,
+            ..MomentumGains::default()
+        }
+    }
+}
+
+impl<D: Density> Planner for Lloyd<D> {
+    fn name(&self) -> &str {
+        "Lloyd (Cortes et al. 2004)"
+    }
+
+    fn robot_ids(&self) -> Vec<RobotId> {
+        self.team.ids()
+    }
+
+    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()> {
+        let gains = self.gains();
+        self.team.add(
+            id,
+            pose,
+            covariance,
+            &self.motion,
+            &self.sensor,
+            self.options.slam,
+            gains,
+        )
+    }
+
+    fn remove_robot(&mut self, id: RobotId) -> Result<()> {
+        self.team.remove(id)
+    }
+
+    fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
+        let order = self.team.check(input)?;
+        let estimates = self
+            .team
+            .estimate(input, &order, self.options.use_landmarks)?;
+        let (sites, moved) = partition_sites(
+            &self.region,
+            estimates
+                .iter()
+                .map(|e| self.team.members[e.member].slam.position()),
+        )?;
+        let disks = disks(&self.team, &estimates, &sites, None)?;
+        let cells = self.partitioner.voronoi_cells(&self.region, &sites)?;
+        let mut out = StepOutput::default();
+        for (i, (e, cell)) in estimates.iter().zip(cells).enumerate() {
+            let m = moments_with_tolerance(&cell, &self.density, self.options.moment_tolerance)?;
+            let mean = sites[i];
+            let cost = m.cost_about(&mean);
+            let centroid = m.centroid();
+            let target = centroid.unwrap_or(mean);
+            let member = &mut self.team.members[e.member];
+            let command = steer(member, &self.tracker, &(mean - target), input.dt)?;
+            out.expected_cost += cost;
+            out.commands.push(command);
+            out.reports.push(RobotReport {
+                id: member.id,
+                pose: member.slam.pose(),
+                pose_covariance: member.slam.pose_covariance(),
+                disk: disks[i],
+                projected: moved[i],
+                cell,
+                outer_cell: None,
+                centroid,
+                target,
+                centroid_error_bound: 0.0,
+                expected_cost: cost,
+                fused: e.fused,
+                gated_out: e.gated_out,
+            });
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,108 @@
+//! What a planner takes in and gives back each control period.
+
+use nalgebra::{Matrix3, Point2, Vector2, Vector3};
+
+use crate::estimation::Observation;
+use crate::geometry::{Cell, Disk};
+
+/// A robot's name, stable while other robots join or leave the team.
+pub type RobotId = u32;
+
+/// One robot's own data for one control period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotInput {
+    /// Which robot.
+    pub id: RobotId,
+    /// The control $(v, \omega)$ applied over the period that just ended (odometry), in m/s and
+    /// rad/s. The filter predicts with it.
+    pub odometry: Vector2<f64>,
+    /// Range-bearing measurements taken at the end of the period; may be empty.
+    pub observations: Vec<Observation>,
+}
+
+impl RobotInput {
+    /// Input with odometry and no observations.
+    pub fn new(id: RobotId, odometry: Vector2<f64>) -> Self {
+        Self {
+            id,
+            odometry,
+            observations: Vec::new(),
+        }
+    }
+}
+
+/// Everything a [`Planner`](super::Planner) needs for one step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepInput {
+    /// The control period that just ended, in seconds (> 0).
+    pub dt: f64,
+    /// One entry per robot of the team, each robot exactly once, in any order.
+    pub robots: Vec<RobotInput>,
+}
+
+/// The command for one robot for the next period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotCommand {
+    /// Which robot.
+    pub id: RobotId,
+    /// Forward speed v (m/s).
+    pub linear: f64,
+    /// Turn rate ω (rad/s).
+    pub angular: f64,
+    /// The world-frame velocity the command tracks (m/s).
+    pub velocity: Vector2<f64>,
+}
+
+impl RobotCommand {
+    /// The command as a unicycle control vector $(v, \omega)$.
+    pub fn control(&self) -> Vector2<f64> {
+        Vector2::new(self.linear, self.angular)
+    }
+}
+
+/// What a planner knows and decided about one robot this step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotReport {
+    /// Which robot.
+    pub id: RobotId,
+    /// Estimated pose (x, y, θ).
+    pub pose: Vector3<f64>,
+    /// Covariance of the estimated pose.
+    pub pose_covariance: Matrix3<f64>,
+    /// The uncertainty disk the partition used: centred on the estimate (projected onto the
+    /// region if it lay outside), radius from the position covariance at the planner's
+    /// confidence (zero for a planner that ignores uncertainty).
+    pub disk: Disk,
+    /// Whether the estimate lay outside the region and was projected onto it.
+    pub projected: bool,
+    /// The cell the robot steers by: gVᵢ for [`GuaranteedCoverage`](super::GuaranteedCoverage),
+    /// Vᵢ of the estimates for [`Lloyd`](super::Lloyd).
+    pub cell: Cell,
+    /// The outer cell dgVᵢ, where the planner computes one.
+    pub outer_cell: Option<Cell>,
+    /// The centroid of `cell` under the density (`None` for a cell of zero mass).
+    pub centroid: Option<Point2<f64>>,
+    /// The point the robot was steered toward this step.
+    pub target: Point2<f64>,
+    /// Proposition 1: an upper bound on the distance between `centroid` and the centroid of
+    /// the robot's unknown true Voronoi cell (0 when the planner assumes exact positions).
+    pub centroid_error_bound: f64,
+    /// This robot's term of the expected coverage cost.
+    pub expected_cost: f64,
+    /// How many of this step's observations the filter fused.
+    pub fused: usize,
+    /// How many observations association rejected (gated out).
+    pub gated_out: usize,
+}
+
+/// A planner's answer for one step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepOutput {
+    /// One command per robot, in the order of the input.
+    pub commands: Vec<RobotCommand>,
+    /// One report per robot, in the order of the input.
+    pub reports: Vec<RobotReport>,
+    /// The team's expected coverage cost $\mathcal H(b)$ (the Lloyd baseline reports its
+    /// Voronoi cost about the point estimates).
+    pub expected_cost: f64,
+}

@@ -1,0 +1,231 @@
+//! The per-robot state both planners keep: a filter and a descent per robot, by id.
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3, Point2, Vector3};
+
+use super::step::{RobotId, StepInput};
+use crate::control::{MomentumDescent, MomentumGains};
+use crate::error::{Error, Result, ensure_finite, ensure_positive};
+use crate::estimation::{Association, EkfSlam, RangeBearing, SlamOptions, Unicycle};
+use crate::geometry::{ConvexPolygon, Disk};
+
+/// One robot's own estimator and controller state.
+#[derive(Debug, Clone)]
+pub(crate) struct Member {
+    pub id: RobotId,
+    pub slam: EkfSlam,
+    pub descent: MomentumDescent,
+}
+
+/// What the estimation phase of a step produced for one robot.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Estimate {
+    /// Index into [`Team::members`].
+    pub member: usize,
+    pub fused: usize,
+    pub gated_out: usize,
+}
+
+/// The team, in the order robots were added.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Team {
+    pub members: Vec<Member>,
+    index: HashMap<RobotId, usize>,
+}
+
+impl Team {
+    pub fn ids(&self) -> Vec<RobotId> {
+        self.members.iter().map(|m| m.id).collect()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        motion: &Unicycle,
+        sensor: &RangeBearing,
+        slam: SlamOptions,
+        gains: MomentumGains,
+    ) -> Result<()> {
+        if self.index.contains_key(&id) {
+            return Err(Error::InvalidParameter {
+                name: "robot id".into(),
+                reason: format!("robot {id} is already in the team"),
+            });
+        }
+        let slam = EkfSlam::new(pose, covariance, motion.clone(), sensor.clone(), slam)?;
+        let descent = MomentumDescent::new(gains)?;
+        self.index.insert(id, self.members.len());
+        self.members.push(Member { id, slam, descent });
+        Ok(())
+    }
+
+    pub fn remove(&mut self, id: RobotId) -> Result<()> {
+        let Some(k) = self.index.remove(&id) else {
+            return Err(unknown_robot(id));
+        };
+        self.members.remove(k);
+        for (j, m) in self.members.iter().enumerate().skip(k) {
+            self.index.insert(m.id, j);
+        }
+        Ok(())
+    }
+
+    /// Checks a step's input against the team before anything is changed: `dt` > 0, every
+    /// robot listed once, finite odometry and measurements. Returns member indices in input
+    /// order.
+    pub fn check(&self, input: &StepInput) -> Result<Vec<usize>> {
+        ensure_positive("dt", input.dt)?;
+        if self.members.is_empty() {
+            return Err(Error::EmptyTeam);
+        }
+        if input.robots.len() != self.members.len() {
+            return Err(Error::DimensionMismatch {
+                what: "robots in the step input".into(),
+                expected: self.members.len(),
+                got: input.robots.len(),
+            });
+        }
+        let mut seen = vec![false; self.members.len()];
+        let mut order = Vec::with_capacity(input.robots.len());
+        for r in &input.robots {
+            let k = *self.index.get(&r.id).ok_or_else(|| unknown_robot(r.id))?;
+            if std::mem::replace(&mut seen[k], true) {
+                return Err(Error::InvalidParameter {
+                    name: "step input".into(),
+                    reason: format!("robot {} is listed twice", r.id),
+                });
+            }
+            ensure_finite(format!("robot {} odometry v", r.id), r.odometry.x)?;
+            ensure_finite(format!("robot {} odometry omega", r.id), r.odometry.y)?;
+            for (j, z) in r.observations.iter().enumerate() {
+                ensure_finite(format!("robot {} observation {j} range", r.id), z.range)?;
+                ensure_finite(format!("robot {} observation {j} bearing", r.id), z.bearing)?;
+            }
+            order.push(k);
+        }
+        Ok(order)
+    }
+
+    /// Predicts every filter with its odometry and, if `use_landmarks`, fuses its
+    /// observations. Call after [`check`](Self::check).
+    ///
+    /// A filter that rejects a batch for a numerical reason (a singular innovation) keeps its
+    /// prediction, and the batch counts as gated out: one robot's bad geometry must not stop
+    /// the team.
+    pub fn estimate(
+        &mut self,
+        input: &StepInput,
+        order: &[usize],
+        use_landmarks: bool,
+    ) -> Result<Vec<Estimate>> {
+        let mut out = Vec::with_capacity(order.len());
+        for (r, &k) in input.robots.iter().zip(order) {
+            let slam = &mut self.members[k].slam;
+            slam.predict(&r.odometry, input.dt)?;
+            let (mut fused, mut gated_out) = (0, 0);
+            if use_landmarks && !r.observations.is_empty() {
+                match slam.update(&r.observations) {
+                    Ok(report) => {
+                        for a in &report.associations {
+                            match a {
+                                Association::GatedOut { .. } => gated_out += 1,
+                                _ => fused += 1,
+                            }
+                        }
+                    }
+                    Err(Error::SingularInnovation { .. }) => gated_out = r.observations.len(),
+                    Err(e) => return Err(e),
+                }
+            }
+            out.push(Estimate {
+                member: k,
+                fused,
+                gated_out,
+            });
+        }
+        Ok(out)
+    }
+}
+
+fn unknown_robot(id: RobotId) -> Error {
+    Error::InvalidParameter {
+        name: "robot id".into(),
+        reason: format!("robot {id} is not in the team"),
+    }
+}
+
+/// Disk centres for a partition: estimates projected onto the region, and nudged apart where
+/// two coincide (two estimates projected onto the same corner), since the partition needs
+/// distinct sites. Returns the centres and whether each was moved.
+pub(crate) fn partition_sites(
+    region: &ConvexPolygon,
+    estimates: impl Iterator<Item = Point2<f64>>,
+) -> Result<(Vec<Point2<f64>>, Vec<bool>)> {
+    let mut sites = Vec::new();
+    let mut moved = Vec::new();
+    for p in estimates {
+        if region.contains(&p) {
+            sites.push(p);
+            moved.push(false);
+        } else {
+            sites.push(region.project(&p)?);
+            moved.push(true);
+        }
+    }
+    separate_coincident(region, &mut sites, &mut moved);
+    Ok((sites, moved))
+}
+
+/// Moves later duplicates a tiny step toward the region's centroid (inside, by convexity).
+fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved: &mut [bool]) {
+    let mut order: Vec<usize> = (0..sites.len()).collect();
+    order.sort_by(|&a, &b| {
+        sites[a]
+            .x
+            .total_cmp(&sites[b].x)
+            .then(sites[a].y.total_cmp(&sites[b].y))
+    });
+    let centre = region.centroid();
+    let eps = 1e-9 * region.diameter();
+    let original = sites.to_vec();
+    let mut run = 0.0;
+    for w in 1..order.len() {
+        let (a, b) = (order[w - 1], order[w]);
+        if original[a] != original[b] {
+            run = 0.0;
+            continue;
+        }
+        run += 1.0;
+        let towards = centre - original[b];
+        let len = towards.norm();
+        if len > 0.0 {
+            sites[b] = original[b] + towards * (eps * run / len);
+            moved[b] = true;
+        }
+    }
+}
+
+/// The disks of a team from filters and centres: radius at `confidence` (zero when
+/// `confidence` is `None`).
+pub(crate) fn disks(
+    team: &Team,
+    estimates: &[Estimate],
+    sites: &[Point2<f64>],
+    confidence: Option<f64>,
+) -> Result<Vec<Disk>> {
+    estimates
+        .iter()
+        .zip(sites)
+        .map(|(e, c)| {
+            let r = match confidence {
+                Some(p) => team.members[e.member].slam.uncertainty_radius(p)?,
+                None => 0.0,
+            };
+            Disk::new(*c, r)
+        })
+        .collect()
+}

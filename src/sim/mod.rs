@@ -1,0 +1,119 @@
+//! A world to run planners in: ground truth, noisy motion and sensing, and a record of each
+//! run. Only needed for experiments and tests; real robots drive a
+//! [`Planner`](crate::planner::Planner) with their own data.
+//!
+//! [`run`] feeds any planner through the [`Planner`] trait alone: each step the world senses,
+//! the planner plans from odometry and observations, the world records the truth (the true
+//! coverage cost on the true Voronoi partition, whether each robot lay in its disk) and moves
+//! the robots.
+
+mod history;
+mod world;
+
+pub use history::{History, StepRecord};
+pub use world::World;
+
+use nalgebra::Vector2;
+
+use crate::coverage::{Density, coverage_cost};
+use crate::error::{Error, Result};
+use crate::geometry::{Partitioner};
+use crate::planner::{Planner, RobotInput, StepInput};
+
+/// Runs `planner` in `world` for `steps` control periods of `dt` seconds.
+///
+/// The planner's team must be the world's (same ids); the planner sees odometry and
+/// observations only. The true cost uses `density`, normally the planner's own.
+///
+/// ```
+/// use coverage_control::coverage::Uniform;
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use coverage_control::planner::{Lloyd, LloydOptions, Planner};
+/// use coverage_control::sim::{World, run};
+/// use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0))?;
+/// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let mut world = World::new(region.clone(), vec![Point2::new(2.0, 2.0)], motion.clone(), sensor.clone(), 1)?;
+/// let mut planner = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
+/// for (id, (x, y)) in [(0, (0.5, 0.5)), (1, (0.6, 3.0))] {
+///     world.add_robot(id, Vector3::new(x, y, 0.0))?;
+///     planner.add_robot(id, Vector3::new(x, y, 0.0), Matrix3::zeros())?;
+/// }
+/// let history = run(&mut world, &mut planner, &Uniform::new(), 100, 0.1)?;
+/// let costs = history.true_costs();
+/// assert!(costs.last().unwrap() < &costs[0]);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn run<P, D>(
+    world: &mut World,
+    planner: &mut P,
+    density: &D,
+    steps: usize,
+    dt: f64,
+) -> Result<History>
+where
+    P: Planner + ?Sized,
+    D: Density + ?Sized,
+{
+    let ids = world.robot_ids().to_vec();
+    if planner.robot_ids() != ids {
+        return Err(Error::InvalidParameter {
+            name: "planner".into(),
+            reason: "the planner's robots differ from the world's".into(),
+        });
+    }
+    let mut partitioner = Partitioner::new();
+    let mut odometry = vec![Vector2::zeros(); ids.len()];
+    let mut history = History {
+        planner: planner.name().to_owned(),
+        dt,
+        steps: Vec::with_capacity(steps),
+        final_reports: Vec::new(),
+    };
+    for _ in 0..steps {
+        let observations = world.sense();
+        let input = StepInput {
+            dt,
+            robots: ids
+                .iter()
+                .zip(&odometry)
+                .zip(observations)
+                .map(|((&id, u), observations)| RobotInput {
+                    id,
+                    odometry: *u,
+                    observations,
+                })
+                .collect(),
+        };
+        let out = planner.step(&input)?;
+        let truth = world.positions();
+        let true_cells = partitioner.voronoi_cells(world.region(), &truth)?;
+        let true_cost = coverage_cost(&true_cells, &truth, density)?;
+        history.steps.push(StepRecord {
+            true_poses: world.poses().to_vec(),
+            estimated_poses: out.reports.iter().map(|r| r.pose).collect(),
+            disks: out.reports.iter().map(|r| r.disk).collect(),
+            cell_areas: out.reports.iter().map(|r| r.cell.area()).collect(),
+            outer_cell_areas: out
+                .reports
+                .iter()
+                .map(|r| r.outer_cell.as_ref().map(|c| c.area()))
+                .collect(),
+            bounds: out.reports.iter().map(|r| r.centroid_error_bound).collect(),
+            inside_disk: out
+                .reports
+                .iter()
+                .zip(&truth)
+                .map(|(r, p)| (p - r.pose.xy()).norm() <= r.disk.radius())
+                .collect(),
+            true_cost,
+            expected_cost: out.expected_cost,
+        });
+        odometry = world.advance(&out.commands, dt)?;
+        history.final_reports = out.reports;
+    }
+    Ok(history)
+}

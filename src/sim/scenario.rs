@@ -1,0 +1,642 @@
+//! Scenario files: everything a run needs, read from TOML, with the paper's setup as default.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use super::{History, World, run};
+use crate::control::{MomentumGains, TrackerLimits};
+use crate::coverage::{Density, Gaussian, GaussianMixture, Uniform};
+use crate::error::{Error, Result};
+use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
+use crate::geometry::ConvexPolygon;
+use crate::planner::{GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions, Planner};
+
+/// A density that a scenario can name, boxed so scenarios of any density share one type.
+pub type BoxedDensity = Box<dyn Density + Send + Sync>;
+
+/// A complete experiment: region, density, team, landmarks, noise, sensor, planner settings,
+/// length and seed.
+///
+/// Every field has a default, the paper's scenario ([`Scenario::paper`]), so a TOML file
+/// only states what it changes. Unknown keys are errors, and so are values out of range, each
+/// naming the field.
+///
+/// ```
+/// use coverage_control::sim::Scenario;
+///
+/// let s = Scenario::from_toml_str("steps = 20\n[robots]\ncount = 4\n")?;
+/// assert_eq!((s.steps, s.robots.count), (20, 4));
+/// let (lloyd, ours) = (s.run_lloyd()?, s.run_guaranteed()?);
+/// assert_eq!(lloyd.steps.len(), 20);
+/// assert!(ours.final_cost() < ours.steps[0].true_cost);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// A short name for tables and plots.
+    pub name: String,
+    /// Seed of every random draw: placement, landmarks, noise.
+    pub seed: u64,
+    /// Number of control periods.
+    pub steps: usize,
+    /// Control period in seconds.
+    pub dt: f64,
+    /// The region.
+    pub region: RegionSpec,
+    /// The coverage density.
+    pub density: DensitySpec,
+    /// The team.
+    pub robots: RobotsSpec,
+    /// The landmarks.
+    pub landmarks: LandmarksSpec,
+    /// Motion and sensor noise.
+    pub noise: NoiseSpec,
+    /// The range-bearing sensor.
+    pub sensor: SensorSpec,
+    /// Planner settings shared by both methods where they apply.
+    pub planner: PlannerSpec,
+}
+
+/// The region: an axis-aligned rectangle, or a convex polygon when `vertices` is given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegionSpec {
+    /// Lower-left corner of the rectangle. Default (0, 0).
+    pub min: [f64; 2],
+    /// Upper-right corner. Default (10, 10): the paper's region is a rectangle of unstated
+    /// size, and 10 × 10 puts its density's peak at (2, 2) well inside with a long tail.
+    pub max: [f64; 2],
+    /// Convex polygon vertices, overriding `min`/`max`.
+    pub vertices: Option<Vec<[f64; 2]>>,
+}
+
+/// The coverage density φ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DensitySpec {
+    /// φ = weight everywhere.
+    Uniform {
+        /// The constant value. Default 1.
+        #[serde(default = "one")]
+        weight: f64,
+    },
+    /// φ(q) = weight · exp(−|q − center|² / (2 σ²)).
+    Gaussian {
+        /// Peak position.
+        center: [f64; 2],
+        /// Standard deviation σ.
+        sigma: f64,
+        /// Peak value. Default 1.
+        #[serde(default = "one")]
+        weight: f64,
+    },
+    /// A sum of isotropic Gaussians.
+    Mixture {
+        /// The components.
+        components: Vec<GaussianSpec>,
+    },
+}
+
+/// One isotropic Gaussian of a mixture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianSpec {
+    /// Peak position.
+    pub center: [f64; 2],
+    /// Standard deviation σ.
+    pub sigma: f64,
+    /// Peak value. Default 1.
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The team: explicit poses, or `count` robots placed at random (seeded).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotsSpec {
+    /// Team size when `poses` is not given. Default 8.
+    pub count: usize,
+    /// Explicit initial poses (x, y, θ), overriding `count`.
+    pub poses: Option<Vec<[f64; 3]>>,
+    /// Random placement keeps this distance from the region's edges. Default 0.5.
+    pub margin: f64,
+    /// Standard deviations (x, y, θ) of the initial pose belief; the initial estimate is drawn
+    /// from it around the truth. Default (0.05 m, 0.05 m, 0.02 rad).
+    pub initial_std: [f64; 3],
+}
+
+/// The landmarks: explicit positions, or `count` spread over the region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LandmarksSpec {
+    /// Number of landmarks when `positions` is not given. Default 16, in a jittered grid.
+    pub count: usize,
+    /// Explicit positions, overriding `count`.
+    pub positions: Option<Vec<[f64; 2]>>,
+    /// Whether observations carry the landmark's id. Default true; false makes the filters
+    /// associate by Mahalanobis nearest neighbour.
+    pub known_ids: bool,
+}
+
+/// Noise standard deviations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Of the applied forward speed, m/s. Default 0.05.
+    pub speed: f64,
+    /// Of the applied turn rate, rad/s. Default 0.05.
+    pub turn_rate: f64,
+    /// Of a range measurement, m. Default 0.05.
+    pub range: f64,
+    /// Of a bearing measurement, rad. Default 0.02 (about 1.1°).
+    pub bearing: f64,
+}
+
+/// The range-bearing sensor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Maximum range, m. Default 3: a robot sees a few landmarks of the default grid.
+    pub max_range: f64,
+    /// Field of view, degrees, centred on the heading. Default 360 (an all-round sensor).
+    pub field_of_view_deg: f64,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerSpec {
+    /// Disk confidence. Default 0.99.
+    pub confidence: f64,
+    /// Arc chord tolerance, region units. Default 1e-3.
+    pub arc_tolerance: f64,
+    /// Step size α (and the Lloyd gain). Default 0.3.
+    pub step_size: f64,
+    /// Momentum β. Default (1 − √α)² ≈ 0.2.
+    pub momentum: f64,
+    /// Nesterov look-ahead. Default false.
+    pub nesterov: bool,
+    /// Speed limit, m/s. Default 0.5.
+    pub max_speed: f64,
+    /// Turn-rate limit, rad/s. Default 2.
+    pub max_turn_rate: f64,
+    /// Whether landmark observations update the filters. Default true.
+    pub use_landmarks: bool,
+    /// Weight of the Proposition 1 term. Default 0.
+    pub centroid_error_weight: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            name: "paper".into(),
+            seed: 1,
+            steps: 400,
+            dt: 0.1,
+            region: RegionSpec::default(),
+            density: DensitySpec::Gaussian {
+                center: [2.0, 2.0],
+                sigma: 12.5_f64.sqrt(),
+                weight: 1.0,
+            },
+            robots: RobotsSpec::default(),
+            landmarks: LandmarksSpec::default(),
+            noise: NoiseSpec::default(),
+            sensor: SensorSpec::default(),
+            planner: PlannerSpec::default(),
+        }
+    }
+}
+
+impl Default for RegionSpec {
+    fn default() -> Self {
+        Self {
+            min: [0.0, 0.0],
+            max: [10.0, 10.0],
+            vertices: None,
+        }
+    }
+}
+
+impl Default for DensitySpec {
+    fn default() -> Self {
+        Self::Uniform { weight: 1.0 }
+    }
+}
+
+impl Default for RobotsSpec {
+    fn default() -> Self {
+        Self {
+            count: 8,
+            poses: None,
+            margin: 0.5,
+            initial_std: [0.05, 0.05, 0.02],
+        }
+    }
+}
+
+impl Default for LandmarksSpec {
+    fn default() -> Self {
+        Self {
+            count: 16,
+            positions: None,
+            known_ids: true,
+        }
+    }
+}
+
+impl Default for NoiseSpec {
+    fn default() -> Self {
+        Self {
+            speed: 0.05,
+            turn_rate: 0.05,
+            range: 0.05,
+            bearing: 0.02,
+        }
+    }
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self {
+            max_range: 3.0,
+            field_of_view_deg: 360.0,
+        }
+    }
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        let gains = MomentumGains::default();
+        Self {
+            confidence: 0.99,
+            arc_tolerance: 1e-3,
+            step_size: gains.step_size,
+            momentum: gains.momentum,
+            nesterov: false,
+            max_speed: 0.5,
+            max_turn_rate: 2.0,
+            use_landmarks: true,
+            centroid_error_weight: 0.0,
+        }
+    }
+}
+
+/// An error about one field of a scenario.
+fn field(name: &str, reason: impl Into<String>) -> Error {
+    Error::InvalidParameter {
+        name: format!("scenario field `{name}`"),
+        reason: reason.into(),
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(field(name, format!("must be finite and positive, got {v}")))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(field(name, format!("must be finite and non-negative, got {v}")))
+    }
+}
+
+fn point(p: &[f64; 2]) -> Point2<f64> {
+    Point2::new(p[0], p[1])
+}
+
+impl Scenario {
+    /// The paper's scenario (the [`Default`]): a 10 × 10 region, the density
+    /// exp(−((x−2)² + (y−2)²)/25), eight robots placed at random, sixteen landmarks spread in a
+    /// jittered grid, 400 steps of 0.1 s.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Reads a scenario from TOML text; absent fields keep the paper's values.
+    ///
+    /// Fails with [`Error::InvalidParameter`] naming the field: a syntax error, an unknown
+    /// key or a wrong type (the TOML parser's message, with line and column), or a value out
+    /// of range (see [`validate`](Self::validate)).
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let s: Self = toml::from_str(text).map_err(|e| Error::InvalidParameter {
+            name: "scenario file".into(),
+            reason: e.to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML text.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string_pretty(self).map_err(|e| Error::InvalidParameter {
+            name: "scenario".into(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Checks every value, naming the first field that is wrong.
+    pub fn validate(&self) -> Result<()> {
+        if self.steps == 0 {
+            return Err(field("steps", "must be at least 1"));
+        }
+        positive("dt", self.dt)?;
+        self.region()?;
+        self.density()?;
+        if self.robots.poses.is_none() && self.robots.count == 0 {
+            return Err(field("robots.count", "must be at least 1"));
+        }
+        non_negative("robots.margin", self.robots.margin)?;
+        for (k, s) in self.robots.initial_std.iter().enumerate() {
+            non_negative(&format!("robots.initial_std[{k}]"), *s)?;
+        }
+        positive("noise.speed", self.noise.speed)?;
+        positive("noise.turn_rate", self.noise.turn_rate)?;
+        positive("noise.range", self.noise.range)?;
+        positive("noise.bearing", self.noise.bearing)?;
+        positive("sensor.max_range", self.sensor.max_range)?;
+        let fov = positive("sensor.field_of_view_deg", self.sensor.field_of_view_deg)?;
+        if fov > 360.0 {
+            return Err(field("sensor.field_of_view_deg", format!("must be at most 360, got {fov}")));
+        }
+        let p = &self.planner;
+        if !(p.confidence > 0.0 && p.confidence < 1.0) {
+            return Err(field("planner.confidence", format!("must lie in (0, 1), got {}", p.confidence)));
+        }
+        positive("planner.arc_tolerance", p.arc_tolerance)?;
+        positive("planner.step_size", p.step_size)?;
+        if !(0.0..1.0).contains(&p.momentum) {
+            return Err(field("planner.momentum", format!("must lie in [0, 1), got {}", p.momentum)));
+        }
+        positive("planner.max_speed", p.max_speed)?;
+        positive("planner.max_turn_rate", p.max_turn_rate)?;
+        non_negative("planner.centroid_error_weight", p.centroid_error_weight)?;
+        let region = self.region()?;
+        for (k, q) in self.initial_poses()?.iter().enumerate() {
+            if !region.contains(&Point2::new(q.x, q.y)) {
+                return Err(field(&format!("robots.poses[{k}]"), "lies outside the region"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The region.
+    pub fn region(&self) -> Result<ConvexPolygon> {
+        let r = &self.region;
+        let made = match &r.vertices {
+            Some(v) => ConvexPolygon::new(v.iter().map(point).collect()),
+            None => ConvexPolygon::rectangle(point(&r.min), point(&r.max)),
+        };
+        made.map_err(|e| field("region", e.to_string()))
+    }
+
+    /// The density.
+    pub fn density(&self) -> Result<BoxedDensity> {
+        let gaussian = |name: &str, c: &[f64; 2], sigma: f64, weight: f64| {
+            Gaussian::isotropic(point(c), sigma)
+                .and_then(|g| g.with_weight(weight))
+                .map_err(|e| field(name, e.to_string()))
+        };
+        Ok(match &self.density {
+            DensitySpec::Uniform { weight } => Box::new(
+                Uniform::with_weight(*weight).map_err(|e| field("density.weight", e.to_string()))?,
+            ),
+            DensitySpec::Gaussian {
+                center,
+                sigma,
+                weight,
+            } => Box::new(gaussian("density", center, *sigma, *weight)?),
+            DensitySpec::Mixture { components } => {
+                let parts = components
+                    .iter()
+                    .enumerate()
+                    .map(|(k, g)| {
+                        gaussian(&format!("density.components[{k}]"), &g.center, g.sigma, g.weight)
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                Box::new(
+                    GaussianMixture::new(parts)
+                        .map_err(|e| field("density.components", e.to_string()))?,
+                )
+            }
+        })
+    }
+
+    /// A generator for one kind of layout draw, its stream separate from the world's noise
+    /// and from the other kinds.
+    fn layout_rng(&self, stream: u64) -> StdRng {
+        StdRng::seed_from_u64(self.seed ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+    }
+
+    /// The robots' true initial poses: given, or drawn uniformly in the region shrunk by the
+    /// margin (rejection sampling in its bounding box), headings uniform.
+    pub fn initial_poses(&self) -> Result<Vec<Vector3<f64>>> {
+        if let Some(p) = &self.robots.poses {
+            return Ok(p.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect());
+        }
+        let region = self.region()?;
+        let (lo, hi) = region.bounding_box();
+        let m = self.robots.margin;
+        let mut rng = self.layout_rng(1);
+        let mut out = Vec::with_capacity(self.robots.count);
+        let mut tries = 0usize;
+        while out.len() < self.robots.count {
+            tries += 1;
+            if tries > 10_000 * self.robots.count.max(1) {
+                return Err(field("robots.margin", "leaves no room to place the robots"));
+            }
+            let q = Point2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
+            let inside = region.contains(&q)
+                && region.project(&q).is_ok()
+                && distance_to_boundary(&region, &q) >= m;
+            if inside {
+                out.push(Vector3::new(q.x, q.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The landmarks: given, or a √n × √n grid over the region's bounding box, each jittered
+    /// by up to a quarter cell, keeping those inside the region.
+    pub fn landmark_positions(&self) -> Result<Vec<Point2<f64>>> {
+        if let Some(p) = &self.landmarks.positions {
+            return Ok(p.iter().map(point).collect());
+        }
+        let n = self.landmarks.count;
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let region = self.region()?;
+        let (lo, hi) = region.bounding_box();
+        let cols = (n as f64).sqrt().ceil() as usize;
+        let rows = n.div_ceil(cols);
+        let (w, h) = ((hi.x - lo.x) / cols as f64, (hi.y - lo.y) / rows as f64);
+        let mut rng = self.layout_rng(2);
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let (i, j) = (k % cols, k / cols);
+            let q = Point2::new(
+                lo.x + (i as f64 + 0.5 + rng.random_range(-0.25..0.25)) * w,
+                lo.y + (j as f64 + 0.5 + rng.random_range(-0.25..0.25)) * h,
+            );
+            if region.contains(&q) {
+                out.push(q);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The motion model, with the scenario's control noise.
+    pub fn motion(&self) -> Result<Unicycle> {
+        Unicycle::new(Matrix2::from_diagonal(&Vector2::new(
+            self.noise.speed.powi(2),
+            self.noise.turn_rate.powi(2),
+        )))
+    }
+
+    /// The sensor model.
+    pub fn sensor(&self) -> Result<RangeBearing> {
+        RangeBearing::new(
+            Matrix2::from_diagonal(&Vector2::new(self.noise.range.powi(2), self.noise.bearing.powi(2))),
+            self.sensor.max_range,
+            self.sensor.field_of_view_deg.to_radians().min(TAU),
+        )
+    }
+
+    fn slam_options(&self) -> SlamOptions {
+        if self.landmarks.known_ids {
+            SlamOptions::default()
+        } else {
+            SlamOptions::nearest_neighbour()
+        }
+    }
+
+    fn tracker(&self) -> TrackerLimits {
+        TrackerLimits {
+            max_speed: self.planner.max_speed,
+            max_turn_rate: self.planner.max_turn_rate,
+            ..TrackerLimits::default()
+        }
+    }
+
+    /// The world, with its robots placed.
+    pub fn world(&self) -> Result<World> {
+        let mut world = World::new(
+            self.region()?,
+            self.landmark_positions()?,
+            self.motion()?,
+            self.sensor()?,
+            self.seed,
+        )?
+        .with_landmark_ids(self.landmarks.known_ids);
+        for (id, pose) in self.initial_poses()?.into_iter().enumerate() {
+            world.add_robot(id as u32, pose)?;
+        }
+        Ok(world)
+    }
+
+    /// Adds the team to a planner: each robot's initial estimate is its true pose plus a draw
+    /// from the initial belief, with that belief's covariance.
+    pub fn add_team<P: Planner + ?Sized>(&self, planner: &mut P) -> Result<()> {
+        let s = self.robots.initial_std;
+        let cov = Matrix3::from_diagonal(&Vector3::new(s[0] * s[0], s[1] * s[1], s[2] * s[2]));
+        let mut rng = self.layout_rng(3);
+        for (id, truth) in self.initial_poses()?.into_iter().enumerate() {
+            let noise = Vector3::new(
+                s[0] * standard_normal(&mut rng),
+                s[1] * standard_normal(&mut rng),
+                s[2] * standard_normal(&mut rng),
+            );
+            planner.add_robot(id as u32, truth + noise, cov)?;
+        }
+        Ok(())
+    }
+
+    /// The paper's planner with this scenario's settings, team added.
+    pub fn guaranteed_planner(&self) -> Result<GuaranteedCoverage<BoxedDensity>> {
+        let p = &self.planner;
+        let options = GuaranteedCoverageOptions {
+            confidence: p.confidence,
+            arc_tolerance: p.arc_tolerance,
+            gains: MomentumGains {
+                step_size: p.step_size,
+                momentum: p.momentum,
+                nesterov: p.nesterov,
+                ..MomentumGains::default()
+            },
+            tracker: self.tracker(),
+            use_landmarks: p.use_landmarks,
+            centroid_error_weight: p.centroid_error_weight,
+            slam: self.slam_options(),
+            ..GuaranteedCoverageOptions::default()
+        };
+        let mut planner =
+            GuaranteedCoverage::new(self.region()?, self.density()?, self.motion()?, self.sensor()?, options)?;
+        self.add_team(&mut planner)?;
+        Ok(planner)
+    }
+
+    /// The Lloyd baseline with this scenario's settings (gain = `planner.step_size`), team
+    /// added.
+    pub fn lloyd_planner(&self) -> Result<Lloyd<BoxedDensity>> {
+        let options = LloydOptions {
+            gain: self.planner.step_size,
+            tracker: self.tracker(),
+            use_landmarks: self.planner.use_landmarks,
+            slam: self.slam_options(),
+            ..LloydOptions::default()
+        };
+        let mut planner = Lloyd::new(self.region()?, self.density()?, self.motion()?, self.sensor()?, options)?;
+        self.add_team(&mut planner)?;
+        Ok(planner)
+    }
+
+    /// Runs any planner (whose team was added by [`add_team`](Self::add_team)) in a fresh
+    /// world of this scenario.
+    pub fn run_with<P: Planner + ?Sized>(&self, planner: &mut P) -> Result<History> {
+        let mut world = self.world()?;
+        run(&mut world, planner, &self.density()?, self.steps, self.dt)
+    }
+
+    /// Runs the paper's method.
+    pub fn run_guaranteed(&self) -> Result<History> {
+        self.run_with(&mut self.guaranteed_planner()?)
+    }
+
+    /// Runs the Lloyd baseline.
+    pub fn run_lloyd(&self) -> Result<History> {
+        self.run_with(&mut self.lloyd_planner()?)
+    }
+}
+
+/// Distance from an interior point to the boundary of a convex polygon.
+fn distance_to_boundary(region: &ConvexPolygon, q: &Point2<f64>) -> f64 {
+    let v = region.vertices();
+    let n = v.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (v[k], v[(k + 1) % n]);
+            let e = b - a;
+            let t = ((q - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+            (q - (a + e * t)).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn standard_normal(rng: &mut StdRng) -> f64 {
+    rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng)
+}

@@ -1,0 +1,221 @@
+//! Ground truth: the robots' true poses, their noisy motion and their noisy sensors.
+
+use nalgebra::{Point2, Vector2, Vector3};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+use crate::error::{Error, Result, ensure_finite, ensure_positive};
+use crate::estimation::{MotionModel, Observation, ObservationModel, RangeBearing, Unicycle};
+use crate::geometry::ConvexPolygon;
+use crate::planner::{RobotCommand, RobotId};
+
+/// A simulated world: a region with landmarks and a team of unicycles.
+///
+/// Each [`advance`](World::advance) applies the commands with control noise drawn from the
+/// motion model's $Q$ (the true motion), keeps robots inside the region (the walls stop them),
+/// and reports the commanded controls as odometry — the robots' filters know their commands,
+/// not the noise. [`sense`](World::sense) returns each robot's noisy range-bearing
+/// measurements of the landmarks in its view. All randomness comes from one seeded generator,
+/// so a configuration and a seed give the same run.
+///
+/// ```
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use coverage_control::planner::RobotCommand;
+/// use coverage_control::sim::World;
+/// use nalgebra::{Matrix2, Point2, Vector2, Vector3};
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
+/// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let mut world = World::new(region, vec![Point2::new(6.0, 5.0)], motion, sensor, 42)?;
+/// world.add_robot(0, Vector3::new(5.0, 5.0, 0.0))?;
+/// assert_eq!(world.sense()[0].len(), 1);
+/// let drive = RobotCommand { id: 0, linear: 1.0, angular: 0.0, velocity: Vector2::new(1.0, 0.0) };
+/// world.advance(&[drive], 0.5)?;
+/// assert!((world.pose(0).unwrap().x - 5.5).abs() < 0.05);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct World {
+    region: ConvexPolygon,
+    landmarks: Vec<Point2<f64>>,
+    motion: Unicycle,
+    sensor: RangeBearing,
+    ids: Vec<RobotId>,
+    poses: Vec<Vector3<f64>>,
+    report_ids: bool,
+    rng: StdRng,
+}
+
+impl World {
+    /// A world with no robots yet. Landmark coordinates must be finite.
+    pub fn new(
+        region: ConvexPolygon,
+        landmarks: Vec<Point2<f64>>,
+        motion: Unicycle,
+        sensor: RangeBearing,
+        seed: u64,
+    ) -> Result<Self> {
+        for (k, l) in landmarks.iter().enumerate() {
+            ensure_finite(format!("landmark {k} x"), l.x)?;
+            ensure_finite(format!("landmark {k} y"), l.y)?;
+        }
+        Ok(Self {
+            region,
+            landmarks,
+            motion,
+            sensor,
+            ids: Vec::new(),
+            poses: Vec::new(),
+            report_ids: true,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// Whether observations carry the landmark's id (default true). Without ids the filters
+    /// must associate by themselves.
+    #[must_use]
+    pub fn with_landmark_ids(mut self, report_ids: bool) -> Self {
+        self.report_ids = report_ids;
+        self
+    }
+
+    /// Places robot `id` at `pose`; its position must lie in the region.
+    pub fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>) -> Result<()> {
+        for (k, v) in pose.iter().enumerate() {
+            ensure_finite(format!("robot {id} pose component {k}"), *v)?;
+        }
+        if self.ids.contains(&id) {
+            return Err(Error::InvalidParameter {
+                name: "robot id".into(),
+                reason: format!("robot {id} is already in the world"),
+            });
+        }
+        let p = Point2::new(pose.x, pose.y);
+        if !self.region.contains(&p) {
+            return Err(Error::OutsideRegion {
+                index: self.ids.len(),
+                x: p.x,
+                y: p.y,
+            });
+        }
+        self.ids.push(id);
+        self.poses.push(pose);
+        Ok(())
+    }
+
+    /// Takes robot `id` out of the world.
+    pub fn remove_robot(&mut self, id: RobotId) -> Result<()> {
+        let k = self.index(id)?;
+        self.ids.remove(k);
+        self.poses.remove(k);
+        Ok(())
+    }
+
+    /// The robots, in the order they were added.
+    pub fn robot_ids(&self) -> &[RobotId] {
+        &self.ids
+    }
+
+    /// True poses, in the order of [`robot_ids`](Self::robot_ids).
+    pub fn poses(&self) -> &[Vector3<f64>] {
+        &self.poses
+    }
+
+    /// Robot `id`'s true pose.
+    pub fn pose(&self, id: RobotId) -> Option<Vector3<f64>> {
+        self.index(id).ok().map(|k| self.poses[k])
+    }
+
+    /// True positions, in the order of [`robot_ids`](Self::robot_ids).
+    pub fn positions(&self) -> Vec<Point2<f64>> {
+        self.poses.iter().map(|p| Point2::new(p.x, p.y)).collect()
+    }
+
+    /// The region.
+    pub fn region(&self) -> &ConvexPolygon {
+        &self.region
+    }
+
+    /// The landmarks' true positions; an observation's id is its index here.
+    pub fn landmarks(&self) -> &[Point2<f64>] {
+        &self.landmarks
+    }
+
+    /// The sensor model.
+    pub fn sensor(&self) -> &RangeBearing {
+        &self.sensor
+    }
+
+    /// The motion model.
+    pub fn motion(&self) -> &Unicycle {
+        &self.motion
+    }
+
+    fn index(&self, id: RobotId) -> Result<usize> {
+        self.ids
+            .iter()
+            .position(|&i| i == id)
+            .ok_or_else(|| Error::InvalidParameter {
+                name: "robot id".into(),
+                reason: format!("robot {id} is not in the world"),
+            })
+    }
+
+    /// Each robot's noisy measurements of the landmarks in view, in robot order.
+    pub fn sense(&mut self) -> Vec<Vec<Observation>> {
+        let mut all = Vec::with_capacity(self.poses.len());
+        for pose in &self.poses {
+            let mut seen = Vec::new();
+            for (id, l) in self.landmarks.iter().enumerate() {
+                if self.sensor.in_view(pose, l) {
+                    let z = self.sensor.sample(pose, l, &mut self.rng);
+                    seen.push(Observation::from_measurement(
+                        &z,
+                        self.report_ids.then_some(id),
+                    ));
+                }
+            }
+            all.push(seen);
+        }
+        all
+    }
+
+    /// Applies one command per robot for `dt` seconds and returns each robot's odometry (the
+    /// commanded control), in the order of the commands.
+    ///
+    /// Every robot must get exactly one command. The true control is the command plus noise;
+    /// a robot that would leave the region stops at its boundary. On error nothing moves.
+    pub fn advance(&mut self, commands: &[RobotCommand], dt: f64) -> Result<Vec<Vector2<f64>>> {
+        ensure_positive("dt", dt)?;
+        if commands.len() != self.ids.len() {
+            return Err(Error::DimensionMismatch {
+                what: "commands".into(),
+                expected: self.ids.len(),
+                got: commands.len(),
+            });
+        }
+        let mut targets = Vec::with_capacity(commands.len());
+        for c in commands {
+            ensure_finite(format!("robot {} command v", c.id), c.linear)?;
+            ensure_finite(format!("robot {} command omega", c.id), c.angular)?;
+            targets.push(self.index(c.id)?);
+        }
+        let mut odometry = Vec::with_capacity(commands.len());
+        for (c, k) in commands.iter().zip(targets) {
+            let u = c.control();
+            let applied = self.motion.sample_control(&u, &mut self.rng);
+            let mut next = self.motion.propagate(&self.poses[k], &applied, dt);
+            let p = Point2::new(next.x, next.y);
+            if !self.region.contains(&p) {
+                let q = self.region.project(&p)?;
+                next.x = q.x;
+                next.y = q.y;
+            }
+            self.poses[k] = next;
+            odometry.push(u);
+        }
+        Ok(odometry)
+    }
+}
