@@ -36,4 +36,4 @@ pub mod geometry;
 pub mod planner;
 
 pub use error::{Error, Result};
-pub use geometry::{Cell, CellKind, ConvexPolygon};
+pub use geometry::{Cell, CellKind, ConvexPolygon, Disk, Partitioner};

@@ -29,7 +29,6 @@ pub struct Cell {
 }
 
 impl Cell {
-    #[allow(dead_code)] // used by the partition routines
     /// Builds a cell from counter-clockwise vertices star-shaped about `kernel`.
     pub(crate) fn from_star_polygon(
         kind: CellKind,
@@ -43,10 +42,23 @@ impl Cell {
         }
     }
 
-    #[allow(dead_code)] // used by the partition routines
     /// An empty cell.
     pub(crate) fn empty(kind: CellKind, kernel: Point2<f64>) -> Self {
         Self::from_star_polygon(kind, kernel, Vec::new())
+    }
+
+    /// Empties the cell, gives it a new kind and kernel, and hands out its vertex storage to
+    /// be refilled counter-clockwise (reusing the allocation).
+    pub(crate) fn reset(&mut self, kind: CellKind, kernel: Point2<f64>) -> &mut Vec<Point2<f64>> {
+        self.kind = kind;
+        self.kernel = kernel;
+        self.vertices.clear();
+        &mut self.vertices
+    }
+
+    /// Relabels the cell (a gV computation with zero radii is a Voronoi cell).
+    pub(crate) fn set_kind(&mut self, kind: CellKind) {
+        self.kind = kind;
     }
 
     /// The partition this cell belongs to.

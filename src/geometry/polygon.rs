@@ -2,6 +2,10 @@
 
 use nalgebra::Point2;
 
+use parry2d_f64::query::PointQuery;
+
+use super::constraint::Constraint;
+use super::parry_glue::{from_parry, parry_polygon, to_parry};
 use crate::error::{Error, Result, ensure_finite_point};
 
 /// A convex polygon with counter-clockwise vertices, no repeated and no collinear vertices.
@@ -20,6 +24,8 @@ use crate::error::{Error, Result, ensure_finite_point};
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConvexPolygon {
     vertices: Vec<Point2<f64>>,
+    /// Length scale for relative tolerances: the largest coordinate magnitude, at least 1.
+    scale: f64,
 }
 
 /// Relative tolerance under which three vertices count as collinear.
@@ -104,7 +110,29 @@ impl ConvexPolygon {
         }
         Ok(Self {
             vertices: pts.into_iter().map(|(_, p)| p).collect(),
+            scale,
         })
+    }
+
+    /// The convex hull of a point cloud (parry2d's hull), validated as by [`new`](Self::new).
+    ///
+    /// ```
+    /// use coverage_control::geometry::ConvexPolygon;
+    /// use nalgebra::Point2;
+    ///
+    /// let pts = [(0.0, 0.0), (2.0, 0.0), (1.0, 0.5), (2.0, 2.0), (0.0, 2.0)];
+    /// let hull = ConvexPolygon::from_convex_hull(&pts.map(|(x, y)| Point2::new(x, y)))?;
+    /// assert_eq!(hull.vertices().len(), 4);
+    /// assert!((hull.area() - 4.0).abs() < 1e-12);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn from_convex_hull(points: &[Point2<f64>]) -> Result<Self> {
+        for (i, p) in points.iter().enumerate() {
+            ensure_finite_point(format!("point {i}"), p)?;
+        }
+        let pts: Vec<_> = points.iter().map(to_parry).collect();
+        let hull = parry2d_f64::transformation::convex_hull(&pts);
+        Self::new(hull.into_iter().map(from_parry).collect())
     }
 
     /// The axis-aligned rectangle with opposite corners `min` and `max`.
@@ -138,14 +166,126 @@ impl ConvexPolygon {
         signed_area2(self.vertices.iter().copied()) / 2.0
     }
 
-    /// Whether `p` lies inside or on the boundary: left of (or on) every directed edge.
+    /// Whether `p` lies inside or on the boundary: left of (or on) every directed edge, within
+    /// a relative $10^{-12}$ of the polygon's size.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
+        self.signed_distance_inside(p) >= -1e-12 * self.scale
+    }
+
+    /// The length scale used for relative tolerances (largest coordinate magnitude, ≥ 1).
+    pub(crate) fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// The smallest distance from `p` to an edge line, positive inside and negative outside.
+    pub(crate) fn signed_distance_inside(&self, p: &Point2<f64>) -> f64 {
         let n = self.vertices.len();
-        (0..n).all(|k| {
-            let a = self.vertices[k];
-            let b = self.vertices[(k + 1) % n];
-            cross(&(b - a), &(p - a)) >= -1e-12 * (b - a).norm()
-        })
+        (0..n)
+            .map(|k| {
+                let a = self.vertices[k];
+                let b = self.vertices[(k + 1) % n];
+                cross(&(b - a), &(p - a)) / (b - a).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The centroid $\frac{1}{A}\int q\,dA$ (parry2d's mass properties).
+    pub fn centroid(&self) -> Point2<f64> {
+        let pts: Vec<_> = self.vertices.iter().map(to_parry).collect();
+        let (_, com) = parry2d_f64::mass_properties::details::convex_polygon_area_and_center_of_mass(&pts);
+        from_parry(com)
+    }
+
+    /// The diameter: the largest distance between two vertices.
+    pub fn diameter(&self) -> f64 {
+        let v = &self.vertices;
+        v.iter()
+            .enumerate()
+            .flat_map(|(k, a)| v[k + 1..].iter().map(move |b| (a - b).norm_squared()))
+            .fold(0.0, f64::max)
+            .sqrt()
+    }
+
+    /// The axis-aligned bounding box, as its (min, max) corners.
+    pub fn bounding_box(&self) -> (Point2<f64>, Point2<f64>) {
+        let first = self.vertices[0];
+        self.vertices
+            .iter()
+            .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
+    }
+
+    /// The point of the polygon nearest to `p`: `p` itself when inside, else its projection on
+    /// the boundary (parry2d's point query). Fails with [`Error::NonFinite`] for a bad `p`.
+    ///
+    /// Use it to bring an estimated position that noise pushed out of the region back in
+    /// before partitioning.
+    ///
+    /// ```
+    /// use coverage_control::geometry::ConvexPolygon;
+    /// use nalgebra::Point2;
+    ///
+    /// let square = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(1.0, 1.0))?;
+    /// let q = square.project(&Point2::new(1.5, 0.5))?;
+    /// assert!((q - Point2::new(1.0, 0.5)).norm() < 1e-12 && square.contains(&q));
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn project(&self, p: &Point2<f64>) -> Result<Point2<f64>> {
+        ensure_finite_point("point", p)?;
+        if self.signed_distance_inside(p) >= 0.0 {
+            return Ok(*p);
+        }
+        let shape = parry_polygon(&self.vertices).ok_or(Error::DegenerateRegion {
+            area: self.area(),
+        })?;
+        let proj = shape.project_local_point(to_parry(p), true);
+        Ok(from_parry(proj.point))
+    }
+
+    /// How far a ray from `origin` (in the polygon) along `direction` (any non-zero length)
+    /// travels before it leaves: $\min_k h_k / (\hat u\cdot n_k)$ over edges with outward unit
+    /// normal $n_k$, distance $h_k$ from the origin, facing the ray.
+    ///
+    /// This closed form is exact and is the same one that bounds the cells, which is why it is
+    /// used rather than parry2d's iterative (GJK) ray cast. Errors: [`Error::NonFinite`],
+    /// [`Error::OutsideRegion`] (index 0) for an origin outside, [`Error::InvalidParameter`]
+    /// for a zero direction.
+    ///
+    /// ```
+    /// use coverage_control::geometry::ConvexPolygon;
+    /// use nalgebra::{Point2, Vector2};
+    ///
+    /// let square = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(1.0, 1.0))?;
+    /// let t = square.ray_exit_distance(&Point2::new(0.5, 0.5), &Vector2::new(1.0, 1.0))?;
+    /// assert!((t - 0.5 * 2f64.sqrt()).abs() < 1e-12);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn ray_exit_distance(
+        &self,
+        origin: &Point2<f64>,
+        direction: &nalgebra::Vector2<f64>,
+    ) -> Result<f64> {
+        ensure_finite_point("ray origin", origin)?;
+        ensure_finite_point("ray direction", &Point2::from(*direction))?;
+        if !self.contains(origin) {
+            return Err(Error::OutsideRegion {
+                index: 0,
+                x: origin.x,
+                y: origin.y,
+            });
+        }
+        let len = direction.norm();
+        if len == 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "ray direction".into(),
+                reason: "it has zero length".into(),
+            });
+        }
+        let u = direction / len;
+        let n = self.vertices.len();
+        Ok((0..n)
+            .map(|k| Constraint::edge(origin, &self.vertices[k], &self.vertices[(k + 1) % n]).rho(&u))
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0))
     }
 }
 

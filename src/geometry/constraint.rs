@@ -1,0 +1,188 @@
+//! Polar constraints about a robot's centre: the one family of curves that bounds V, gV and dgV.
+//!
+//! Seen from the centre $c$ along the ray $c + \rho\,\omega(\theta)$, every boundary of a cell
+//! (a region edge, a bisector, either branch of a hyperbola) is
+//! $\rho_k(\theta) = \kappa_k / (\omega\cdot v_k + \sigma_k)$ where the denominator is positive,
+//! and $+\infty$ (no bound) elsewhere.
+
+use nalgebra::{Point2, Vector2};
+
+/// One bound $\rho \le \kappa / (\omega\cdot v + \sigma)$ on the radius along direction $\omega$.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Constraint {
+    kappa: f64,
+    v: Vector2<f64>,
+    sigma: f64,
+    /// Closest approach to the centre, $\kappa / (|v| + \sigma)$.
+    min_rho: f64,
+    /// The hyperbola carrying a curved constraint, for sampling; `None` for a straight line.
+    branch: Option<Branch>,
+}
+
+/// A hyperbola branch in its own frame: $x = s\,a\cosh t$, $y = b \sinh t$ about the midpoint
+/// of the foci, $x$ along the focal axis, $s = -1$ for the branch nearer the centre.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Branch {
+    mid: Point2<f64>,
+    axis: Vector2<f64>,
+    a: f64,
+    b: f64,
+    side: f64,
+}
+
+impl Branch {
+    /// The hyperbolic parameter of a point on (or next to) the branch.
+    pub(crate) fn parameter(&self, q: &Point2<f64>) -> f64 {
+        let w = Vector2::new(-self.axis.y, self.axis.x);
+        ((q - self.mid).dot(&w) / self.b).asinh()
+    }
+
+    /// The point of the branch with parameter `t`.
+    pub(crate) fn point(&self, t: f64) -> Point2<f64> {
+        let w = Vector2::new(-self.axis.y, self.axis.x);
+        self.mid + self.axis * (self.side * self.a * t.cosh()) + w * (self.b * t.sinh())
+    }
+}
+
+impl Constraint {
+    fn new(kappa: f64, v: Vector2<f64>, sigma: f64, branch: Option<Branch>) -> Self {
+        let min_rho = kappa / (v.norm() + sigma);
+        Self {
+            kappa,
+            v,
+            sigma,
+            min_rho,
+            branch,
+        }
+    }
+
+    /// The region edge from `a` to `b` (counter-clockwise), seen from `center`.
+    pub(crate) fn edge(center: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> Self {
+        let e = b - a;
+        let n = Vector2::new(e.y, -e.x) / e.norm();
+        Self::new(n.dot(&(a - center)), n, 0.0, None)
+    }
+
+    /// The gV boundary $|q - c_j| - |q - c_i| = r_i + r_j$ (branch nearer $c_i$); `None` when
+    /// the disks touch or overlap (then gVᵢ is empty). Zero radii give the bisector.
+    pub(crate) fn guaranteed(ci: &Point2<f64>, ri: f64, cj: &Point2<f64>, rj: f64) -> Option<Self> {
+        Self::hyperbolic(ci, cj, 0.5 * (ri + rj), -1.0)
+    }
+
+    /// The dgV boundary $|q - c_i| - |q - c_j| = r_i + r_j$ (branch nearer $c_j$); `None` when
+    /// the disks touch or overlap (then robot j does not bound dgVᵢ).
+    pub(crate) fn dual(ci: &Point2<f64>, ri: f64, cj: &Point2<f64>, rj: f64) -> Option<Self> {
+        Self::hyperbolic(ci, cj, 0.5 * (ri + rj), 1.0)
+    }
+
+    fn hyperbolic(ci: &Point2<f64>, cj: &Point2<f64>, a: f64, side: f64) -> Option<Self> {
+        let delta = cj - ci;
+        let d = delta.norm();
+        if d <= 2.0 * a || d == 0.0 {
+            return None;
+        }
+        // (d² − 4a²)/2, factored to keep precision when the disks nearly touch.
+        let kappa = 0.5 * (d - 2.0 * a) * (d + 2.0 * a);
+        let branch = (a > 0.0).then(|| Branch {
+            mid: nalgebra::center(ci, cj),
+            axis: delta / d,
+            a,
+            b: (0.5 * kappa).sqrt(),
+            side,
+        });
+        // side −1 (gV): σ = +2a; side +1 (dgV): σ = −2a.
+        Some(Self::new(kappa, delta, -side * 2.0 * a, branch))
+    }
+
+    /// Closest approach of the curve to the centre.
+    pub(crate) fn min_rho(&self) -> f64 {
+        self.min_rho
+    }
+
+    /// The hyperbola of a curved constraint.
+    pub(crate) fn branch(&self) -> Option<&Branch> {
+        self.branch.as_ref()
+    }
+
+    /// The bound along direction `omega` (unit), or `+∞` where the curve is not met.
+    #[inline]
+    pub(crate) fn rho(&self, omega: &Vector2<f64>) -> f64 {
+        let den = omega.dot(&self.v) + self.sigma;
+        if den > 0.0 {
+            self.kappa / den
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Angles where `self` and `other` give the same radius: the solutions of
+    /// $A\cos\theta + B\sin\theta = C$ with $(A, B) = \kappa_k v_l - \kappa_l v_k$ and
+    /// $C = \kappa_l\sigma_k - \kappa_k\sigma_l$ (some may be spurious, with both radii negative).
+    pub(crate) fn crossings(&self, other: &Self) -> Option<[f64; 2]> {
+        let ab = other.v * self.kappa - self.v * other.kappa;
+        let c = other.kappa * self.sigma - self.kappa * other.sigma;
+        let r = ab.norm();
+        if r == 0.0 || c.abs() > r {
+            return None;
+        }
+        let phi = ab.y.atan2(ab.x);
+        let half = (c / r).acos();
+        Some([phi - half, phi + half])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(t: f64) -> Vector2<f64> {
+        Vector2::new(t.cos(), t.sin())
+    }
+
+    #[test]
+    fn curves_satisfy_their_defining_equations() {
+        let ci = Point2::new(0.3, -0.2);
+        let cj = Point2::new(2.1, 1.0);
+        let (ri, rj) = (0.2, 0.35);
+        let g = Constraint::guaranteed(&ci, ri, &cj, rj).unwrap();
+        let dg = Constraint::dual(&ci, ri, &cj, rj).unwrap();
+        for k in 0..64 {
+            let w = dir(k as f64 * 0.1);
+            let rho = g.rho(&w);
+            if rho.is_finite() {
+                let q = ci + w * rho;
+                assert!(((q - cj).norm() - (q - ci).norm() - (ri + rj)).abs() < 1e-12);
+                let t = g.branch().unwrap().parameter(&q);
+                assert!((g.branch().unwrap().point(t) - q).norm() < 1e-12);
+            }
+            let rho = dg.rho(&w);
+            if rho.is_finite() {
+                let q = ci + w * rho;
+                assert!(((q - ci).norm() - (q - cj).norm() - (ri + rj)).abs() < 1e-12);
+                let t = dg.branch().unwrap().parameter(&q);
+                assert!((dg.branch().unwrap().point(t) - q).norm() < 1e-12);
+            }
+        }
+        let d = (cj - ci).norm();
+        assert!((g.min_rho() - (d - ri - rj) / 2.0).abs() < 1e-12);
+        assert!((dg.min_rho() - (d + ri + rj) / 2.0).abs() < 1e-12);
+        assert!(Constraint::guaranteed(&ci, 1.0, &cj, 1.5).is_none());
+    }
+
+    #[test]
+    fn crossings_are_where_radii_agree() {
+        let c = Point2::new(0.0, 0.0);
+        let e = Constraint::edge(&c, &Point2::new(0.5, -3.0), &Point2::new(0.5, 3.0));
+        let g = Constraint::guaranteed(&c, 0.1, &Point2::new(1.5, 0.2), 0.2).unwrap();
+        let roots = e.crossings(&g).unwrap();
+        let mut real = 0;
+        for t in roots {
+            let (a, b) = (e.rho(&dir(t)), g.rho(&dir(t)));
+            if a.is_finite() && b.is_finite() {
+                real += 1;
+                assert!((a - b).abs() < 1e-9 * a.max(1.0));
+            }
+        }
+        assert_eq!(real, 2);
+    }
+}

@@ -1,0 +1,343 @@
+//! The polar lower envelope $\rho(\theta) = \min_k \rho_k(\theta)$ of a set of [`Constraint`]s
+//! about one centre, and its conversion to a polygon.
+//!
+//! The envelope is a list of angular pieces, each owned by one constraint. Inserting a
+//! constraint splits the pieces it undercuts at the exact crossing angles (closed form, see
+//! [`Constraint::crossings`]) and reassigns the sub-pieces where it is lower, tested at their
+//! mid-angles. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled by
+//! bisection in the hyperbola's own parameter $t$: on $x = a\cosh t$, $y = b\sinh t$ the point
+//! of an arc farthest from its chord is the one at the mid-parameter, so the sagitta of each
+//! chord is computed exactly and kept at or below the tolerance.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{Point2, Vector2};
+
+use super::constraint::Constraint;
+use super::polygon::{ConvexPolygon, cross};
+
+/// Deepest bisection of one curved piece (2⁴⁰ chords): a guard, never reached in practice.
+const MAX_DEPTH: u32 = 40;
+
+/// A reusable lower envelope about one centre.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Envelope {
+    center: Point2<f64>,
+    constraints: Vec<Constraint>,
+    /// Start angle of each piece; piece k ends where piece k+1 starts, the last at `end`.
+    theta: Vec<f64>,
+    owner: Vec<usize>,
+    /// Envelope radius at each piece's start angle.
+    radius: Vec<f64>,
+    end: f64,
+    end_radius: f64,
+    /// Whether the pieces go once round the centre (centre inside the region) or span an
+    /// angle of at most π (centre on the region's boundary, which then joins the polygon).
+    closed: bool,
+    scratch_theta: Vec<f64>,
+    scratch_owner: Vec<usize>,
+}
+
+#[inline]
+fn dir(t: f64) -> Vector2<f64> {
+    let (s, c) = t.sin_cos();
+    Vector2::new(c, s)
+}
+
+impl Envelope {
+    /// Resets the envelope to the region seen from `center`, which must lie in the region;
+    /// edges closer than `boundary_eps` to it count as passing through it.
+    pub(crate) fn reset(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
+        self.center = center;
+        self.constraints.clear();
+        self.theta.clear();
+        self.owner.clear();
+        let v = region.vertices();
+        let n = v.len();
+        for k in 0..n {
+            self.constraints
+                .push(Constraint::edge(&center, &v[k], &v[(k + 1) % n]));
+        }
+        let on_edge = |k: usize| self.constraints[k].min_rho() <= boundary_eps;
+        // First edge of the visible chain: one whose predecessor passes through the centre.
+        let first = (0..n).find(|&k| !on_edge(k) && on_edge((k + n - 1) % n));
+        let angle = |p: &Point2<f64>| (p.y - center.y).atan2(p.x - center.x);
+        match first {
+            None => {
+                self.closed = true;
+                let mut prev = angle(&v[0]);
+                for k in 0..n {
+                    self.theta.push(prev);
+                    self.owner.push(k);
+                    let mut next = angle(&v[(k + 1) % n]);
+                    while next <= prev {
+                        next += TAU;
+                    }
+                    prev = next;
+                }
+                self.end = self.theta[0] + TAU;
+            }
+            Some(first) => {
+                self.closed = false;
+                let mut prev = angle(&v[first]);
+                let mut k = first;
+                while !on_edge(k) {
+                    self.theta.push(prev);
+                    self.owner.push(k);
+                    let mut next = angle(&v[(k + 1) % n]);
+                    while next <= prev {
+                        next += TAU;
+                    }
+                    prev = next;
+                    k = (k + 1) % n;
+                }
+                self.end = prev;
+            }
+        }
+        self.update_radii();
+    }
+
+    fn update_radii(&mut self) {
+        self.radius.clear();
+        let m = self.theta.len();
+        for k in 0..m {
+            let w = dir(self.theta[k]);
+            let here = self.constraints[self.owner[k]].rho(&w);
+            let before = if k > 0 {
+                self.constraints[self.owner[k - 1]].rho(&w)
+            } else if self.closed {
+                self.constraints[self.owner[m - 1]].rho(&w)
+            } else {
+                f64::INFINITY
+            };
+            self.radius.push(here.min(before));
+        }
+        let w = dir(self.end);
+        self.end_radius = self.constraints[self.owner[m - 1]].rho(&w);
+        if self.closed {
+            self.end_radius = self.end_radius.min(self.constraints[self.owner[0]].rho(&w));
+        }
+    }
+
+    /// The largest radius of the envelope: the farthest point of the cell from the centre.
+    ///
+    /// Along each piece the radius is largest at an end (the denominator $\omega\cdot v+\sigma$
+    /// has one maximum, at the direction of $v$), so the maximum over breakpoints is exact.
+    pub(crate) fn max_radius(&self) -> f64 {
+        self.radius
+            .iter()
+            .copied()
+            .fold(self.end_radius, f64::max)
+    }
+
+    /// The centre.
+    pub(crate) fn center(&self) -> Point2<f64> {
+        self.center
+    }
+
+    /// Lowers the envelope to `c` where `c` is below it.
+    pub(crate) fn insert(&mut self, c: Constraint) {
+        if c.min_rho() >= self.max_radius() {
+            return;
+        }
+        let id = self.constraints.len();
+        self.constraints.push(c);
+        let m = self.theta.len();
+        self.scratch_theta.clear();
+        self.scratch_owner.clear();
+        let mut changed = false;
+        for k in 0..m {
+            let alpha = self.theta[k];
+            let (beta, r_beta) = if k + 1 < m {
+                (self.theta[k + 1], self.radius[k + 1])
+            } else {
+                (self.end, self.end_radius)
+            };
+            let o = self.owner[k];
+            if c.min_rho() >= self.radius[k].max(r_beta) {
+                push_piece(&mut self.scratch_theta, &mut self.scratch_owner, alpha, o);
+                continue;
+            }
+            let other = &self.constraints[o];
+            let mut cuts = [alpha, beta, beta, beta];
+            let mut n_cuts = 1;
+            if let Some(roots) = c.crossings(other) {
+                for r in roots {
+                    let t = alpha + (r - alpha).rem_euclid(TAU);
+                    if t > alpha && t < beta {
+                        cuts[n_cuts] = t;
+                        n_cuts += 1;
+                    }
+                }
+            }
+            if n_cuts == 3 && cuts[1] > cuts[2] {
+                cuts.swap(1, 2);
+            }
+            cuts[n_cuts] = beta;
+            for s in 0..n_cuts {
+                let mid = dir(0.5 * (cuts[s] + cuts[s + 1]));
+                let who = if c.rho(&mid) < other.rho(&mid) {
+                    changed = true;
+                    id
+                } else {
+                    o
+                };
+                push_piece(&mut self.scratch_theta, &mut self.scratch_owner, cuts[s], who);
+            }
+        }
+        if !changed {
+            self.constraints.pop();
+            return;
+        }
+        std::mem::swap(&mut self.theta, &mut self.scratch_theta);
+        std::mem::swap(&mut self.owner, &mut self.scratch_owner);
+        let last = self.owner.len() - 1;
+        if self.closed && last > 0 && self.owner[last] == self.owner[0] {
+            // The first and last pieces wrap round into one.
+            self.theta[0] = self.theta[last] - TAU;
+            self.end = self.theta[0] + TAU;
+            self.theta.pop();
+            self.owner.pop();
+        }
+        self.update_radii();
+    }
+
+    fn point_at(&self, theta: f64, radius: f64) -> Point2<f64> {
+        self.center + dir(theta) * radius
+    }
+
+    /// Writes the boundary, counter-clockwise, into `out`: exact breakpoints, and curved
+    /// pieces sampled so that no chord is farther than `tolerance` from its arc.
+    pub(crate) fn polygon(&self, tolerance: f64, out: &mut Vec<Point2<f64>>) {
+        out.clear();
+        if !self.closed {
+            out.push(self.center);
+        }
+        let m = self.theta.len();
+        for k in 0..m {
+            let start = self.point_at(self.theta[k], self.radius[k]);
+            out.push(start);
+            if let Some(branch) = self.constraints[self.owner[k]].branch() {
+                let end = if k + 1 < m {
+                    self.point_at(self.theta[k + 1], self.radius[k + 1])
+                } else {
+                    self.point_at(self.end, self.end_radius)
+                };
+                let (t0, t1) = (branch.parameter(&start), branch.parameter(&end));
+                self.sample(branch, (t0, start), (t1, end), tolerance, 0, out);
+            }
+        }
+        if !self.closed {
+            out.push(self.point_at(self.end, self.end_radius));
+        }
+        // Drop repeats (pieces of zero length, a centre at a region vertex).
+        let scale = 1e-13 * self.max_radius();
+        out.dedup_by(|a, b| (*a - *b).norm() <= scale);
+        while out.len() > 1 && (out[0] - out[out.len() - 1]).norm() <= scale {
+            out.pop();
+        }
+    }
+
+    /// Appends the interior sample points of the arc from `p0` to `p1` (ends excluded).
+    fn sample(
+        &self,
+        branch: &super::constraint::Branch,
+        (t0, p0): (f64, Point2<f64>),
+        (t1, p1): (f64, Point2<f64>),
+        tolerance: f64,
+        depth: u32,
+        out: &mut Vec<Point2<f64>>,
+    ) {
+        let tm = 0.5 * (t0 + t1);
+        let pm = branch.point(tm);
+        let chord = p1 - p0;
+        let len = chord.norm();
+        let sagitta = if len > 0.0 {
+            cross(&chord, &(pm - p0)).abs() / len
+        } else {
+            (pm - p0).norm()
+        };
+        // Keep each chord well under a half-turn about the centre so the polygon stays a
+        // polar graph.
+        let (u0, u1) = (p0 - self.center, p1 - self.center);
+        let narrow = u0.dot(&u1) > 0.0;
+        if (sagitta <= tolerance && narrow) || depth >= MAX_DEPTH {
+            return;
+        }
+        self.sample(branch, (t0, p0), (tm, pm), tolerance, depth + 1, out);
+        out.push(pm);
+        self.sample(branch, (tm, pm), (t1, p1), tolerance, depth + 1, out);
+    }
+
+    /// The envelope radius along angle `theta` (for tests).
+    #[cfg(test)]
+    pub(crate) fn radius_at(&self, theta: f64) -> f64 {
+        let w = dir(theta);
+        self.constraints
+            .iter()
+            .map(|c| c.rho(&w))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+fn push_piece(theta: &mut Vec<f64>, owner: &mut Vec<usize>, t: f64, who: usize) {
+    if owner.last() != Some(&who) {
+        theta.push(t);
+        owner.push(who);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn region_envelope_is_the_region() {
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0)).unwrap();
+        let mut env = Envelope::default();
+        env.reset(&region, Point2::new(0.5, 0.5), 1e-12);
+        let mut out = Vec::new();
+        env.polygon(1e-3, &mut out);
+        assert_eq!(out.len(), 4);
+        let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
+        assert!((area - 2.0).abs() < 1e-12);
+        assert!((env.max_radius() - (1.5f64.powi(2) + 0.25).sqrt()).abs() < 1e-12);
+        // On the boundary: the centre joins the outline.
+        env.reset(&region, Point2::new(1.0, 0.0), 1e-12);
+        env.polygon(1e-3, &mut out);
+        assert_eq!(out.len(), 5);
+        let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
+        assert!((area - 2.0).abs() < 1e-12);
+        // At a corner.
+        env.reset(&region, Point2::new(0.0, 0.0), 1e-12);
+        env.polygon(1e-3, &mut out);
+        assert_eq!(out.len(), 4);
+        let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
+        assert!((area - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn breakpoints_match_the_brute_force_minimum() {
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0)).unwrap();
+        let c = Point2::new(1.7, 2.1);
+        let mut env = Envelope::default();
+        env.reset(&region, c, 1e-12);
+        for (q, r) in [((3.0, 2.5), 0.3), ((1.0, 3.4), 0.1), ((0.9, 0.8), 0.2)] {
+            let q = Point2::new(q.0, q.1);
+            env.insert(Constraint::guaranteed(&c, 0.15, &q, r).unwrap());
+        }
+        for k in 0..env.theta.len() {
+            let t = env.theta[k];
+            assert!((env.radius[k] - env.radius_at(t)).abs() < 1e-9);
+        }
+        let mut out = Vec::new();
+        env.polygon(1e-4, &mut out);
+        for p in &out {
+            let u = p - c;
+            let rho = env.radius_at(u.y.atan2(u.x));
+            assert!((u.norm() - rho).abs() < 1e-9, "{} vs {rho}", u.norm());
+        }
+    }
+}

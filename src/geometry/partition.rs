@@ -1,0 +1,666 @@
+//! The partitions of a team: Voronoi (V), guaranteed Voronoi (gV) and dual-guaranteed Voronoi
+//! (dgV) cells, one per robot in input order.
+//!
+//! # Definitions
+//!
+//! For robots with uncertainty disks $D_k = (c_k, r_k)$ in a convex region $S$:
+//!
+//! - $V_i = \{q \in S : |q - c_i| \le |q - c_j|\ \forall j\}$ (point sites $c_k$);
+//! - $gV_i = \{q \in S : |q - c_j| - |q - c_i| \ge r_i + r_j\ \forall j\}$, the points surely
+//!   closer to robot i wherever the robots are in their disks; empty as soon as two disks
+//!   touch or overlap;
+//! - $dgV_i = \{q \in S : |q - c_i| - |q - c_j| \le r_i + r_j\ \forall j\}$, the points that may
+//!   be closer to robot i; a robot whose disk meets $D_i$ puts no bound on it.
+//!
+//! For any true positions $p_k \in D_k$, $gV_i \subseteq V_i(p) \subseteq dgV_i$.
+//!
+//! # Method
+//!
+//! All three are computed by one routine, the polar lower envelope of DESIGN.md §3: about
+//! $c_i$ every boundary curve (region edge, bisector, hyperbola branch) has the form
+//! $\rho_k(\theta) = \kappa_k / (\omega\cdot v_k + \sigma_k)$, and the cell is
+//! $\rho \le \min_k \rho_k(\theta)$. Breakpoints are exact (closed-form crossing angles);
+//! hyperbolic pieces are sampled by bisection in the hyperbola's parameter until every
+//! chord's sagitta is at most `tolerance`. Because gV is convex, its chords lie inside it: the
+//! computed gV is contained in the exact one. The curved pieces of dgV bound the convex sets it
+//! excludes, so its chords lie outside: the computed dgV contains the exact one. Both are
+//! within Hausdorff distance `tolerance` of the exact cells. With all radii zero every
+//! constraint is a bisector and gV = dgV = V up to rounding.
+//!
+//! Plain Voronoi cells of a whole team ([`voronoi_cells`]) take a faster exact route: a
+//! Delaunay triangulation (`spade`) gives each site's neighbours, and the region is clipped by
+//! their bisectors. The per-robot [`voronoi_cell`] uses the envelope.
+//!
+//! # Pruning
+//!
+//! Neighbours are visited in increasing distance $d$ from $c_i$ (an R-tree, `rstar`, for a
+//! team; a sort for one robot) and the visit stops once no later robot can reach the cell
+//! built so far, whose farthest point is at distance $R$ from $c_i$: for gV when
+//! $(d - r_i - r_{\max})/2 > R$, for dgV when $(d + r_i)/2 > R$, for V when $d/2 > R$. These
+//! bounds are the closest approach of each curve to $c_i$, so the pruned cell equals the
+//! all-pairs one.
+//!
+//! # Centres on and off the region
+//!
+//! A centre must lie in the region (closed; within a relative $10^{-12}$ of its boundary):
+//! otherwise the call fails with [`Error::OutsideRegion`]. Project an estimate first with
+//! [`ConvexPolygon::project`]. A centre on the boundary is handled exactly (the cell then has
+//! the centre as a vertex).
+
+use nalgebra::Point2;
+use rstar::RTree;
+use rstar::primitives::GeomWithData;
+
+use super::cell::{Cell, CellKind};
+use super::constraint::Constraint;
+use super::delaunay_voronoi::{ClipBuffers, voronoi_into};
+use super::disk::Disk;
+use super::envelope::Envelope;
+use super::polygon::ConvexPolygon;
+use crate::error::{Error, Result, ensure_finite_point, ensure_positive};
+
+type IndexedPoint = GeomWithData<[f64; 2], usize>;
+
+/// Reusable workspace for the partitions: envelopes, neighbour lists and clipping buffers.
+///
+/// The free functions ([`guaranteed_cells`] and so on) each create one; a planner that
+/// partitions every step should keep one and call its methods, and use
+/// [`guaranteed_and_dual_cells_into`](Partitioner::guaranteed_and_dual_cells_into) to get gV and
+/// dgV from a single neighbour search while reusing the output cells' storage.
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, Disk, Partitioner};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 2.0))?;
+/// let disks = [
+///     Disk::new(Point2::new(1.0, 1.0), 0.2)?,
+///     Disk::new(Point2::new(3.0, 1.0), 0.1)?,
+/// ];
+/// let mut partitioner = Partitioner::new();
+/// let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+/// partitioner.guaranteed_and_dual_cells_into(&region, &disks, 1e-3, &mut gv, &mut dgv)?;
+/// assert!(gv[0].area() < 4.0 && dgv[0].area() > 4.0);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Default)]
+pub struct Partitioner {
+    gv: Envelope,
+    dgv: Envelope,
+    clip: ClipBuffers,
+    by_distance: Vec<(f64, usize)>,
+    cell_vertices: Vec<Vec<Point2<f64>>>,
+}
+
+/// Which cells one envelope pass builds.
+#[derive(Debug, Clone, Copy)]
+struct Wanted {
+    gv: bool,
+    dgv: bool,
+}
+
+impl Wanted {
+    const GV: Self = Self { gv: true, dgv: false };
+    const DGV: Self = Self { gv: false, dgv: true };
+    const BOTH: Self = Self { gv: true, dgv: true };
+}
+
+/// Relative distance under which a centre counts as on the region's boundary.
+const BOUNDARY_REL: f64 = 1e-12;
+
+fn boundary_eps(region: &ConvexPolygon) -> f64 {
+    BOUNDARY_REL * region.scale()
+}
+
+/// Checks a team's centres: non-empty, finite, in the region, pairwise distinct.
+fn check_team(
+    region: &ConvexPolygon,
+    centers: impl ExactSizeIterator<Item = Point2<f64>> + Clone,
+) -> Result<()> {
+    if centers.len() == 0 {
+        return Err(Error::EmptyTeam);
+    }
+    for (index, c) in centers.clone().enumerate() {
+        ensure_finite_point(format!("robot {index} centre"), &c)?;
+        if region.signed_distance_inside(&c) < -boundary_eps(region) {
+            return Err(Error::OutsideRegion {
+                index,
+                x: c.x,
+                y: c.y,
+            });
+        }
+    }
+    let mut sorted: Vec<(Point2<f64>, usize)> = centers.zip(0..).collect();
+    sorted.sort_unstable_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)));
+    for w in sorted.windows(2) {
+        if w[0].0 == w[1].0 {
+            let (first, second) = (w[0].1.min(w[1].1), w[0].1.max(w[1].1));
+            return Err(Error::CoincidentRobots {
+                first,
+                second,
+                x: w[0].0.x,
+                y: w[0].0.y,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_index(index: usize, len: usize) -> Result<()> {
+    if index >= len {
+        return Err(Error::IndexOutOfRange {
+            what: "robots".into(),
+            index,
+            len,
+        });
+    }
+    Ok(())
+}
+
+fn check_tolerance(tolerance: f64) -> Result<f64> {
+    ensure_positive("tolerance", tolerance)
+}
+
+fn largest_radius(disks: &[Disk]) -> f64 {
+    disks.iter().map(Disk::radius).fold(0.0, f64::max)
+}
+
+fn point_tree(centers: impl Iterator<Item = Point2<f64>>) -> RTree<IndexedPoint> {
+    RTree::bulk_load(
+        centers
+            .enumerate()
+            .map(|(i, c)| GeomWithData::new([c.x, c.y], i))
+            .collect(),
+    )
+}
+
+fn zero_disks(sites: &[Point2<f64>]) -> Result<Vec<Disk>> {
+    sites.iter().map(|&c| Disk::new(c, 0.0)).collect()
+}
+
+impl Partitioner {
+    /// An empty workspace.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Builds robot `i`'s envelopes from neighbours visited in increasing distance, stopping
+    /// at the pruning bounds. Returns whether gVᵢ is empty (a neighbour's disk meets Dᵢ).
+    fn build(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        i: usize,
+        r_max: f64,
+        neighbours: impl Iterator<Item = (usize, f64)>,
+        wanted: Wanted,
+    ) -> Result<bool> {
+        self.build_with(region, disks, i, r_max, neighbours, wanted, true)
+    }
+
+    /// [`build`](Self::build), with pruning optional (off: every neighbour is inserted).
+    #[allow(clippy::too_many_arguments)]
+    fn build_with(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        i: usize,
+        r_max: f64,
+        neighbours: impl Iterator<Item = (usize, f64)>,
+        wanted: Wanted,
+        prune: bool,
+    ) -> Result<bool> {
+        let eps = boundary_eps(region);
+        let ci = disks[i].center();
+        let ri = disks[i].radius();
+        if wanted.gv {
+            self.gv.reset(region, ci, eps);
+        }
+        if wanted.dgv {
+            self.dgv.reset(region, ci, eps);
+        }
+        let (mut gv_on, mut dgv_on, mut gv_empty) = (wanted.gv, wanted.dgv, false);
+        for (j, d) in neighbours {
+            if j == i {
+                continue;
+            }
+            if d == 0.0 {
+                return Err(Error::CoincidentRobots {
+                    first: i.min(j),
+                    second: i.max(j),
+                    x: ci.x,
+                    y: ci.y,
+                });
+            }
+            if prune {
+                gv_on = gv_on && (d - ri - r_max) <= 2.0 * self.gv.max_radius();
+                dgv_on = dgv_on && (d + ri) <= 2.0 * self.dgv.max_radius();
+            }
+            if !gv_on && !dgv_on {
+                break;
+            }
+            let (cj, rj) = (disks[j].center(), disks[j].radius());
+            if gv_on {
+                match Constraint::guaranteed(&ci, ri, &cj, rj) {
+                    Some(c) => self.gv.insert(c),
+                    None => {
+                        gv_empty = true;
+                        gv_on = false;
+                    }
+                }
+            }
+            if dgv_on && let Some(c) = Constraint::dual(&ci, ri, &cj, rj) {
+                self.dgv.insert(c);
+            }
+        }
+        Ok(gv_empty)
+    }
+
+    /// Fills `by_distance` with every other robot, nearest first.
+    fn sort_by_distance(&mut self, centers: &[Disk], i: usize) {
+        let ci = centers[i].center();
+        self.by_distance.clear();
+        self.by_distance.extend(
+            centers
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(j, d)| ((d.center() - ci).norm(), j)),
+        );
+        self.by_distance
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// Writes the requested cells of robot `i` after [`build`](Self::build).
+    fn emit(&self, kind: CellKind, gv_empty: bool, tolerance: f64, cell: &mut Cell) {
+        let (env, empty) = match kind {
+            CellKind::DualGuaranteed => (&self.dgv, false),
+            _ => (&self.gv, gv_empty),
+        };
+        let vertices = cell.reset(kind, env.center());
+        if !empty {
+            env.polygon(tolerance, vertices);
+        }
+    }
+
+    /// The Voronoi cells of point sites, one per site in input order.
+    ///
+    /// Exact (to rounding): Delaunay neighbours from `spade`, then half-plane clipping of the
+    /// region. Errors: [`Error::EmptyTeam`], [`Error::NonFinite`], [`Error::OutsideRegion`],
+    /// [`Error::CoincidentRobots`].
+    pub fn voronoi_cells(
+        &mut self,
+        region: &ConvexPolygon,
+        sites: &[Point2<f64>],
+    ) -> Result<Vec<Cell>> {
+        check_team(region, sites.iter().copied())?;
+        let n = sites.len();
+        self.cell_vertices.resize_with(n, Vec::new);
+        if voronoi_into(region, sites, &mut self.clip, &mut self.cell_vertices[..n]) {
+            Ok(sites
+                .iter()
+                .zip(self.cell_vertices.iter_mut())
+                .map(|(c, v)| Cell::from_star_polygon(CellKind::Voronoi, *c, std::mem::take(v)))
+                .collect())
+        } else {
+            // Coordinates spade's exact predicates refuse: fall back on the envelope.
+            let disks = zero_disks(sites)?;
+            self.envelope_cells(region, &disks, 1.0, CellKind::Voronoi)
+        }
+    }
+
+    /// Team-level envelope cells of one kind, neighbours from an R-tree.
+    fn envelope_cells(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        kind: CellKind,
+    ) -> Result<Vec<Cell>> {
+        let mut out = Vec::new();
+        let mut unused = Vec::new();
+        match kind {
+            CellKind::DualGuaranteed => {
+                self.pair_into(region, disks, tolerance, Wanted::DGV, &mut unused, &mut out)?
+            }
+            _ => self.pair_into(region, disks, tolerance, Wanted::GV, &mut out, &mut unused)?,
+        }
+        if kind == CellKind::Voronoi {
+            for c in &mut out {
+                c.set_kind(CellKind::Voronoi);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The guaranteed Voronoi cells, one per disk in input order.
+    ///
+    /// Each computed cell lies inside the exact gVᵢ and within Hausdorff distance `tolerance` of
+    /// it. A robot whose disk touches or overlaps another's gets an empty cell. Errors:
+    /// [`Error::EmptyTeam`], [`Error::NonFinite`] / [`Error::NonPositive`] for the tolerance,
+    /// [`Error::OutsideRegion`], [`Error::CoincidentRobots`].
+    pub fn guaranteed_cells(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+    ) -> Result<Vec<Cell>> {
+        self.envelope_cells(region, disks, tolerance, CellKind::Guaranteed)
+    }
+
+    /// The dual-guaranteed Voronoi cells, one per disk in input order.
+    ///
+    /// Each computed cell contains the exact dgVᵢ and lies within Hausdorff distance
+    /// `tolerance` of it. Errors as for [`guaranteed_cells`](Self::guaranteed_cells).
+    pub fn dual_guaranteed_cells(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+    ) -> Result<Vec<Cell>> {
+        self.envelope_cells(region, disks, tolerance, CellKind::DualGuaranteed)
+    }
+
+    /// gV and dgV cells of every robot from one neighbour search per robot, written into
+    /// `gv` and `dgv` (resized to the team, their cells' storage reused).
+    ///
+    /// On error both vectors are left as they were.
+    pub fn guaranteed_and_dual_cells_into(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        gv: &mut Vec<Cell>,
+        dgv: &mut Vec<Cell>,
+    ) -> Result<()> {
+        self.pair_into(region, disks, tolerance, Wanted::BOTH, gv, dgv)
+    }
+
+    fn pair_into(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        wanted: Wanted,
+        gv: &mut Vec<Cell>,
+        dgv: &mut Vec<Cell>,
+    ) -> Result<()> {
+        check_team(region, disks.iter().map(Disk::center))?;
+        let tolerance = check_tolerance(tolerance)?;
+        let n = disks.len();
+        let r_max = largest_radius(disks);
+        let tree = point_tree(disks.iter().map(Disk::center));
+        let blank = |k| Cell::empty(k, Point2::origin());
+        if wanted.gv {
+            gv.resize_with(n, || blank(CellKind::Guaranteed));
+        }
+        if wanted.dgv {
+            dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
+        }
+        for i in 0..n {
+            let c = disks[i].center();
+            let neighbours = tree
+                .nearest_neighbor_iter_with_distance_2([c.x, c.y])
+                .map(|(p, d2)| (p.data, d2.sqrt()));
+            // Inputs were checked, so this cannot fail; the outputs are complete either way.
+            let gv_empty = self.build(region, disks, i, r_max, neighbours, wanted)?;
+            if wanted.gv {
+                self.emit(CellKind::Guaranteed, gv_empty, tolerance, &mut gv[i]);
+            }
+            if wanted.dgv {
+                self.emit(CellKind::DualGuaranteed, false, tolerance, &mut dgv[i]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Robot `i`'s cell of one kind from only the robots that can affect it, found by sorting
+    /// the team by distance from robot `i`.
+    fn one_cell(
+        &mut self,
+        i: usize,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        kind: CellKind,
+    ) -> Result<Cell> {
+        check_index(i, disks.len())?;
+        check_team(region, disks.iter().map(Disk::center))?;
+        let tolerance = check_tolerance(tolerance)?;
+        self.sort_by_distance(disks, i);
+        let order = std::mem::take(&mut self.by_distance);
+        let wanted = match kind {
+            CellKind::DualGuaranteed => Wanted::DGV,
+            _ => Wanted::GV,
+        };
+        let built = self.build(
+            region,
+            disks,
+            i,
+            largest_radius(disks),
+            order.iter().map(|&(d, j)| (j, d)),
+            wanted,
+        );
+        self.by_distance = order;
+        let gv_empty = built?;
+        let mut cell = Cell::empty(kind, disks[i].center());
+        self.emit(kind, gv_empty, tolerance, &mut cell);
+        if kind == CellKind::Voronoi {
+            cell.set_kind(CellKind::Voronoi);
+        }
+        Ok(cell)
+    }
+
+    /// Robot `i`'s Voronoi cell, using only the sites that bound it (envelope method).
+    pub fn voronoi_cell(
+        &mut self,
+        i: usize,
+        region: &ConvexPolygon,
+        sites: &[Point2<f64>],
+    ) -> Result<Cell> {
+        check_index(i, sites.len())?;
+        let disks = zero_disks(sites)?;
+        self.one_cell(i, region, &disks, 1.0, CellKind::Voronoi)
+    }
+
+    /// Robot `i`'s guaranteed Voronoi cell, using only the robots that can bound it.
+    pub fn guaranteed_cell(
+        &mut self,
+        i: usize,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+    ) -> Result<Cell> {
+        self.one_cell(i, region, disks, tolerance, CellKind::Guaranteed)
+    }
+
+    /// Robot `i`'s dual-guaranteed Voronoi cell, using only the robots that can bound it.
+    pub fn dual_guaranteed_cell(
+        &mut self,
+        i: usize,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+    ) -> Result<Cell> {
+        self.one_cell(i, region, disks, tolerance, CellKind::DualGuaranteed)
+    }
+}
+
+/// The Voronoi cells of point `sites` in `region`, one per site in input order.
+///
+/// See [`Partitioner::voronoi_cells`] for the method and the errors.
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, voronoi_cells};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let cells = voronoi_cells(&region, &[Point2::new(0.5, 0.5), Point2::new(1.5, 0.5)])?;
+/// assert!((cells[0].area() - 1.0).abs() < 1e-12);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn voronoi_cells(region: &ConvexPolygon, sites: &[Point2<f64>]) -> Result<Vec<Cell>> {
+    Partitioner::new().voronoi_cells(region, sites)
+}
+
+/// The guaranteed Voronoi cells of `disks` in `region`, one per disk in input order, with
+/// hyperbolic boundaries sampled to within `tolerance`.
+///
+/// See [`Partitioner::guaranteed_cells`] for the guarantee and the errors.
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, Disk, guaranteed_cells};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let disks = [Disk::new(Point2::new(0.5, 0.5), 0.1)?, Disk::new(Point2::new(1.5, 0.5), 0.1)?];
+/// let cells = guaranteed_cells(&region, &disks, 1e-4)?;
+/// // The gap between the cells is 2a = 0.2 wide on the axis.
+/// assert!(cells[0].contains(&Point2::new(0.89, 0.5)) && !cells[0].contains(&Point2::new(0.91, 0.5)));
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn guaranteed_cells(
+    region: &ConvexPolygon,
+    disks: &[Disk],
+    tolerance: f64,
+) -> Result<Vec<Cell>> {
+    Partitioner::new().guaranteed_cells(region, disks, tolerance)
+}
+
+/// The dual-guaranteed Voronoi cells of `disks` in `region`, one per disk in input order, with
+/// hyperbolic boundaries sampled to within `tolerance`.
+///
+/// See [`Partitioner::dual_guaranteed_cells`] for the guarantee and the errors.
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, Disk, dual_guaranteed_cells};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let disks = [Disk::new(Point2::new(0.5, 0.5), 0.1)?, Disk::new(Point2::new(1.5, 0.5), 0.1)?];
+/// let cells = dual_guaranteed_cells(&region, &disks, 1e-4)?;
+/// assert!(cells[0].contains(&Point2::new(1.09, 0.5)) && !cells[0].contains(&Point2::new(1.11, 0.5)));
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn dual_guaranteed_cells(
+    region: &ConvexPolygon,
+    disks: &[Disk],
+    tolerance: f64,
+) -> Result<Vec<Cell>> {
+    Partitioner::new().dual_guaranteed_cells(region, disks, tolerance)
+}
+
+/// Site `i`'s Voronoi cell from only the sites that bound it. Fails with
+/// [`Error::IndexOutOfRange`] for a bad `i`, otherwise as [`voronoi_cells`].
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, voronoi_cell};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let cell = voronoi_cell(1, &region, &[Point2::new(0.5, 0.5), Point2::new(1.5, 0.5)])?;
+/// assert!((cell.area() - 1.0).abs() < 1e-12);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn voronoi_cell(i: usize, region: &ConvexPolygon, sites: &[Point2<f64>]) -> Result<Cell> {
+    Partitioner::new().voronoi_cell(i, region, sites)
+}
+
+/// Robot `i`'s guaranteed Voronoi cell from only the robots that can bound it, as robot `i`
+/// would compute it on board. Equal to entry `i` of [`guaranteed_cells`].
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, Disk, guaranteed_cell};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let disks = [Disk::new(Point2::new(0.5, 0.5), 0.1)?, Disk::new(Point2::new(1.5, 0.5), 0.1)?];
+/// let cell = guaranteed_cell(0, &region, &disks, 1e-4)?;
+/// assert!(cell.area() < 1.0);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn guaranteed_cell(
+    i: usize,
+    region: &ConvexPolygon,
+    disks: &[Disk],
+    tolerance: f64,
+) -> Result<Cell> {
+    Partitioner::new().guaranteed_cell(i, region, disks, tolerance)
+}
+
+/// Robot `i`'s dual-guaranteed Voronoi cell from only the robots that can bound it. Equal to
+/// entry `i` of [`dual_guaranteed_cells`].
+///
+/// ```
+/// use coverage_control::geometry::{ConvexPolygon, Disk, dual_guaranteed_cell};
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let disks = [Disk::new(Point2::new(0.5, 0.5), 0.1)?, Disk::new(Point2::new(1.5, 0.5), 0.1)?];
+/// let cell = dual_guaranteed_cell(0, &region, &disks, 1e-4)?;
+/// assert!(cell.area() > 1.0);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn dual_guaranteed_cell(
+    i: usize,
+    region: &ConvexPolygon,
+    disks: &[Disk],
+    tolerance: f64,
+) -> Result<Cell> {
+    Partitioner::new().dual_guaranteed_cell(i, region, disks, tolerance)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn team(n: usize, seed: u64) -> Vec<Disk> {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let mut out = Vec::new();
+        while out.len() < n {
+            let c = Point2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0));
+            let r = rng.random_range(0.0..0.3);
+            out.push(Disk::new(c, r).unwrap());
+        }
+        out
+    }
+
+    fn all_pairs(
+        p: &mut Partitioner,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        i: usize,
+        wanted: Wanted,
+    ) -> bool {
+        // No pruning: every robot, in input order.
+        let ci = disks[i].center();
+        let all: Vec<(usize, f64)> = (0..disks.len())
+            .map(|j| (j, (disks[j].center() - ci).norm()))
+            .collect();
+        p.build_with(region, disks, i, 0.0, all.into_iter(), wanted, false)
+            .unwrap()
+    }
+
+    #[test]
+    fn pruned_cells_equal_all_pairs_cells() {
+        let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
+            .unwrap();
+        let disks = team(60, 7);
+        let tol = 1e-3;
+        let mut p = Partitioner::new();
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        p.guaranteed_and_dual_cells_into(&region, &disks, tol, &mut gv, &mut dgv)
+            .unwrap();
+        for i in 0..disks.len() {
+            let empty = all_pairs(&mut p, &region, &disks, i, Wanted::BOTH);
+            let mut a = Cell::empty(CellKind::Guaranteed, Point2::origin());
+            let mut b = Cell::empty(CellKind::DualGuaranteed, Point2::origin());
+            p.emit(CellKind::Guaranteed, empty, tol, &mut a);
+            p.emit(CellKind::DualGuaranteed, false, tol, &mut b);
+            assert!((a.area() - gv[i].area()).abs() < 1e-9, "gV {i}");
+            assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
+            assert_eq!(a.vertices().len(), gv[i].vertices().len());
+        }
+    }
+}
