@@ -36,4 +36,5 @@ pub mod geometry;
 pub mod planner;
 
 pub use error::{Error, Result};
+pub use estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 pub use geometry::{Cell, CellKind, ConvexPolygon};

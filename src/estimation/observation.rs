@@ -1,0 +1,336 @@
+//! Observation models: what a robot's sensor reports about a landmark, and the inverse.
+
+use nalgebra::{Matrix2, Matrix2x3, Point2, Vector2, Vector3};
+use rand::Rng;
+
+use super::angle::wrap_angle;
+use super::checks::positive_definite2;
+use super::noise::{sample_with_sqrt, sqrt_psd2};
+use crate::error::{Error, Result, ensure_finite};
+
+/// One range-bearing measurement of a landmark.
+///
+/// `range` is the distance from the robot's position to the landmark in metres; `bearing` is
+/// the direction to the landmark relative to the robot's heading, in radians, counter-clockwise
+/// positive, wrapped to $(-\pi, \pi]$ (a bearing outside that interval is accepted and treated
+/// modulo $2\pi$). `id` is the landmark's identity when the sensor knows it (used by
+/// [`AssociationMode::KnownIds`](super::AssociationMode::KnownIds), ignored by nearest-neighbour
+/// association).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Distance to the landmark, metres, $\ge 0$.
+    pub range: f64,
+    /// Direction to the landmark relative to the heading, radians, in $(-\pi, \pi]$.
+    pub bearing: f64,
+    /// The landmark's identity, if known.
+    pub id: Option<usize>,
+}
+
+impl Observation {
+    /// An observation with a known landmark id.
+    pub fn new(range: f64, bearing: f64, id: usize) -> Self {
+        Self {
+            range,
+            bearing,
+            id: Some(id),
+        }
+    }
+
+    /// An observation without an id, to be associated by the filter.
+    pub fn anonymous(range: f64, bearing: f64) -> Self {
+        Self {
+            range,
+            bearing,
+            id: None,
+        }
+    }
+
+    /// An observation from a measurement vector $z = (r, \varphi)$.
+    pub fn from_measurement(z: &Vector2<f64>, id: Option<usize>) -> Self {
+        Self {
+            range: z.x,
+            bearing: z.y,
+            id,
+        }
+    }
+
+    /// The measurement vector $z = (r, \varphi)$.
+    pub fn measurement(&self) -> Vector2<f64> {
+        Vector2::new(self.range, self.bearing)
+    }
+
+    /// Checks that range and bearing are finite and the range is not negative; `index` names
+    /// the observation in errors.
+    pub(crate) fn validate(&self, index: usize) -> Result<()> {
+        ensure_finite(format!("observation {index} range"), self.range)?;
+        ensure_finite(format!("observation {index} bearing"), self.bearing)?;
+        if self.range < 0.0 {
+            return Err(Error::Negative {
+                what: format!("observation {index} range"),
+                value: self.range,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A sensor that measures a 2-D vector $z = h(x, l)$ of a point landmark $l$ from a pose
+/// $x = (x, y, \theta)$, with additive Gaussian noise of covariance $R$, and that can be
+/// inverted, $l = g(x, z)$, to initialise a landmark from its first measurement.
+///
+/// The filter uses $H_x = \partial h/\partial x$ (2×3) and $H_l = \partial h/\partial l$ (2×2)
+/// in updates and $J_x = \partial g/\partial x$ (2×3), $J_z = \partial g/\partial z$ (2×2) to
+/// augment the map.
+pub trait ObservationModel {
+    /// The noise-free measurement of `landmark` from `pose`.
+    fn observe(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Vector2<f64>;
+
+    /// $H_x = \partial h / \partial x$.
+    fn jacobian_pose(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2x3<f64>;
+
+    /// $H_l = \partial h / \partial l$.
+    fn jacobian_landmark(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2<f64>;
+
+    /// $R$, the measurement noise covariance.
+    fn noise(&self) -> Matrix2<f64>;
+
+    /// The landmark position that `pose` and measurement `z` imply, $l = g(x, z)$.
+    fn landmark_from(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Point2<f64>;
+
+    /// $J_x = \partial g / \partial x$.
+    fn inverse_jacobian_pose(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2x3<f64>;
+
+    /// $J_z = \partial g / \partial z$.
+    fn inverse_jacobian_measurement(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2<f64>;
+
+    /// The innovation $z - \hat z$. The default is plain subtraction; models with angular
+    /// components wrap them.
+    fn residual(&self, z: &Vector2<f64>, predicted: &Vector2<f64>) -> Vector2<f64> {
+        z - predicted
+    }
+
+    /// Whether the sensor can see `landmark` from `pose`. The default sees everything.
+    fn in_view(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> bool {
+        let _ = (pose, landmark);
+        true
+    }
+}
+
+/// A range-bearing sensor with a maximum range and a field of view centred on the heading.
+///
+/// With $\Delta = l - (x, y)$ and $q = |\Delta|^2$:
+/// $$h(x, l) = \begin{pmatrix} \sqrt q \\ \operatorname{wrap}(\operatorname{atan2}(\Delta_y, \Delta_x) - \theta) \end{pmatrix},\quad
+/// H_l = \begin{pmatrix} \Delta_x/\sqrt q & \Delta_y/\sqrt q \\ -\Delta_y/q & \Delta_x/q \end{pmatrix},\quad
+/// H_x = \begin{pmatrix} -H_l & \begin{matrix} 0 \\ -1 \end{matrix} \end{pmatrix},$$
+/// and the inverse, with $\alpha = \theta + \varphi$,
+/// $g(x, z) = (x + r\cos\alpha,\ y + r\sin\alpha)$.
+/// The Jacobians are undefined at $q = 0$ (landmark at the robot): there they are not finite,
+/// and [`EkfSlam::update`](super::EkfSlam::update) reports the observation as singular.
+///
+/// ```
+/// use coverage_control::estimation::{ObservationModel, RangeBearing};
+/// use nalgebra::{Matrix2, Point2, Vector3};
+/// use std::f64::consts::FRAC_PI_2;
+///
+/// let sensor = RangeBearing::new(Matrix2::from_diagonal_element(1e-4), 5.0, FRAC_PI_2 * 2.0)?;
+/// let pose = Vector3::new(1.0, 1.0, FRAC_PI_2);
+/// let z = sensor.observe(&pose, &Point2::new(0.0, 2.0));
+/// assert!((z.x - 2f64.sqrt()).abs() < 1e-12 && (z.y - FRAC_PI_2 / 2.0).abs() < 1e-12);
+/// assert!(sensor.in_view(&pose, &Point2::new(0.0, 2.0)));
+/// assert!(!sensor.in_view(&pose, &Point2::new(1.0, -1.0))); // behind
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct RangeBearing {
+    noise: Matrix2<f64>,
+    noise_sqrt: Matrix2<f64>,
+    max_range: f64,
+    field_of_view: f64,
+}
+
+impl RangeBearing {
+    /// A sensor with noise covariance `noise` on $(r, \varphi)$ (symmetric positive definite;
+    /// m², rad²), maximum range `max_range` (metres, $> 0$, may be `f64::INFINITY`) and a field of
+    /// view `field_of_view` (radians, in $(0, 2\pi]$, centred on the heading).
+    ///
+    /// # Errors
+    /// [`Error::NotPositiveDefinite`], [`Error::NonFinite`], [`Error::NonPositive`] or
+    /// [`Error::InvalidParameter`] for a bad argument.
+    pub fn new(noise: Matrix2<f64>, max_range: f64, field_of_view: f64) -> Result<Self> {
+        let noise = positive_definite2("range-bearing noise", &noise)?;
+        if max_range.is_nan() || max_range <= 0.0 {
+            return Err(Error::NonPositive {
+                what: "maximum range".into(),
+                value: max_range,
+            });
+        }
+        ensure_finite("field of view", field_of_view)?;
+        if field_of_view <= 0.0 || field_of_view > std::f64::consts::TAU {
+            return Err(Error::InvalidParameter {
+                name: "field of view".into(),
+                reason: format!("must lie in (0, 2π], got {field_of_view}"),
+            });
+        }
+        Ok(Self {
+            noise,
+            noise_sqrt: sqrt_psd2(&noise),
+            max_range,
+            field_of_view,
+        })
+    }
+
+    /// The maximum range, metres.
+    pub fn max_range(&self) -> f64 {
+        self.max_range
+    }
+
+    /// The full field of view, radians.
+    pub fn field_of_view(&self) -> f64 {
+        self.field_of_view
+    }
+
+    /// The measurement noise covariance $R$.
+    pub fn noise(&self) -> Matrix2<f64> {
+        self.noise
+    }
+
+    /// A noisy measurement $h(x, l) + n$, $n \sim \mathcal N(0, R)$, bearing wrapped: what a
+    /// simulator reports for a landmark in view.
+    pub fn sample<R: Rng + ?Sized>(
+        &self,
+        pose: &Vector3<f64>,
+        landmark: &Point2<f64>,
+        rng: &mut R,
+    ) -> Vector2<f64> {
+        let z = self.observe(pose, landmark) + sample_with_sqrt(&self.noise_sqrt, rng);
+        Vector2::new(z.x, wrap_angle(z.y))
+    }
+}
+
+impl ObservationModel for RangeBearing {
+    fn observe(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Vector2<f64> {
+        let dx = landmark.x - pose.x;
+        let dy = landmark.y - pose.y;
+        Vector2::new(dx.hypot(dy), wrap_angle(dy.atan2(dx) - pose.z))
+    }
+
+    fn jacobian_pose(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2x3<f64> {
+        let hl = self.jacobian_landmark(pose, landmark);
+        Matrix2x3::new(-hl.m11, -hl.m12, 0.0, -hl.m21, -hl.m22, -1.0)
+    }
+
+    fn jacobian_landmark(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2<f64> {
+        let dx = landmark.x - pose.x;
+        let dy = landmark.y - pose.y;
+        let q = dx * dx + dy * dy;
+        let r = q.sqrt();
+        Matrix2::new(dx / r, dy / r, -dy / q, dx / q)
+    }
+
+    fn noise(&self) -> Matrix2<f64> {
+        self.noise
+    }
+
+    fn landmark_from(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Point2<f64> {
+        let (sin, cos) = (pose.z + z.y).sin_cos();
+        Point2::new(pose.x + z.x * cos, pose.y + z.x * sin)
+    }
+
+    fn inverse_jacobian_pose(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2x3<f64> {
+        let (sin, cos) = (pose.z + z.y).sin_cos();
+        Matrix2x3::new(1.0, 0.0, -z.x * sin, 0.0, 1.0, z.x * cos)
+    }
+
+    fn inverse_jacobian_measurement(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2<f64> {
+        let (sin, cos) = (pose.z + z.y).sin_cos();
+        Matrix2::new(cos, -z.x * sin, sin, z.x * cos)
+    }
+
+    fn residual(&self, z: &Vector2<f64>, predicted: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(z.x - predicted.x, wrap_angle(z.y - predicted.y))
+    }
+
+    fn in_view(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> bool {
+        let z = self.observe(pose, landmark);
+        z.x <= self.max_range && z.y.abs() <= 0.5 * self.field_of_view
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::test_support::{fd_jacobian, measurement_difference};
+    use nalgebra::Vector2 as V2;
+
+    fn sensor() -> RangeBearing {
+        RangeBearing::new(Matrix2::new(0.01, 0.0, 0.0, 0.001), 10.0, 2.0).unwrap()
+    }
+
+    const CASES: [([f64; 3], [f64; 2]); 4] = [
+        ([0.0, 0.0, 0.0], [3.0, 1.0]),
+        ([1.0, -2.0, 2.5], [-1.5, 0.7]),
+        ([-3.0, 4.0, -1.0], [-3.2, 1.1]),
+        ([0.5, 0.5, 3.0], [-2.0, 0.6]),
+    ];
+
+    #[test]
+    fn observation_jacobians_match_central_differences() {
+        let s = sensor();
+        for (p, l) in CASES {
+            let pose = Vector3::from(p);
+            let lm = V2::from(l);
+            let hx = s.jacobian_pose(&pose, &Point2::from(lm));
+            let fd = fd_jacobian::<3, 2>(
+                &pose,
+                |x| s.observe(x, &Point2::from(lm)),
+                measurement_difference,
+            );
+            assert!((hx - fd).amax() < 1e-8, "{hx}{fd}");
+            let hl = s.jacobian_landmark(&pose, &Point2::from(lm));
+            let fd = fd_jacobian::<2, 2>(
+                &lm,
+                |l| s.observe(&pose, &Point2::from(*l)),
+                measurement_difference,
+            );
+            assert!((hl - fd).amax() < 1e-8, "{hl}{fd}");
+        }
+    }
+
+    #[test]
+    fn inverse_is_an_inverse_and_its_jacobians_match() {
+        let s = sensor();
+        for (p, l) in CASES {
+            let pose = Vector3::from(p);
+            let lm = Point2::from(l);
+            let z = s.observe(&pose, &lm);
+            assert!((s.landmark_from(&pose, &z) - lm).norm() < 1e-12);
+            let jx = s.inverse_jacobian_pose(&pose, &z);
+            let fd = fd_jacobian::<3, 2>(&pose, |x| s.landmark_from(x, &z).coords, |a, b| a - b);
+            assert!((jx - fd).amax() < 1e-8, "{jx}{fd}");
+            let jz = s.inverse_jacobian_measurement(&pose, &z);
+            let fd = fd_jacobian::<2, 2>(&z, |m| s.landmark_from(&pose, m).coords, |a, b| a - b);
+            assert!((jz - fd).amax() < 1e-8, "{jz}{fd}");
+        }
+    }
+
+    #[test]
+    fn bearing_wraps_and_view_limits() {
+        let s = sensor();
+        let pose = Vector3::new(0.0, 0.0, 3.0);
+        // Landmark just below the negative x axis: atan2 ≈ -π, minus heading 3 wraps to ≈ 0.14.
+        let z = s.observe(&pose, &Point2::new(-5.0, -0.01));
+        assert!(z.y > -std::f64::consts::PI && z.y <= std::f64::consts::PI);
+        assert!((z.y - wrap_angle(-std::f64::consts::PI + 0.002 - 3.0)).abs() < 1e-3);
+        let nu = s.residual(&V2::new(1.0, 3.1), &V2::new(1.0, -3.1));
+        assert!((nu.y - (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
+        assert!(s.in_view(&pose, &Point2::new(-5.0, -0.01)));
+        assert!(!s.in_view(&pose, &Point2::new(-11.0, 0.0)));
+        assert!(!s.in_view(&pose, &Point2::new(5.0, 0.0)));
+        assert!(RangeBearing::new(Matrix2::zeros(), 1.0, 1.0).is_err());
+        assert!(RangeBearing::new(Matrix2::identity(), 0.0, 1.0).is_err());
+        assert!(RangeBearing::new(Matrix2::identity(), 1.0, 7.0).is_err());
+        assert!(RangeBearing::new(Matrix2::identity(), f64::INFINITY, 1.0).is_ok());
+        assert!(Observation::anonymous(f64::NAN, 0.0).validate(0).is_err());
+        assert!(Observation::anonymous(-1.0, 0.0).validate(0).is_err());
+    }
+}
