@@ -35,5 +35,6 @@ pub mod estimation;
 pub mod geometry;
 pub mod planner;
 
+pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};
 pub use geometry::{Cell, CellKind, ConvexPolygon};

@@ -1,0 +1,67 @@
+//! Proposition 1: how far the centroid of an unknown cell can be from a known inner cell's.
+
+use super::density::Density;
+use super::integrate::moments;
+use super::moments::Moments;
+use super::region::StarShaped;
+use crate::error::{Result, ensure_non_negative};
+
+/// The Proposition 1 bound $d_m(W)\,(1 - m_U/m_W)$ from precomputed moments of the inner
+/// region U and the outer region W, and W's diameter $d_m(W)$ (that of its convex hull).
+///
+/// For any region V with U ⊆ V ⊆ W and the same density,
+/// $|c_V - c_U| \le d_m(W)(1 - m_U/m_W)$: writing V as U plus the rest R,
+/// $c_V - c_U = \tfrac{m_R}{m_V}(c_R - c_U)$, both centroids lie in W's convex hull, and
+/// $m_R/m_V = 1 - m_U/m_V \le 1 - m_U/m_W$. With U = gVᵢ and W = dgVᵢ it bounds the distance
+/// from the guaranteed-cell centroid a robot steers to, to the centroid of its unknown true
+/// Voronoi cell.
+///
+/// Zero masses: when $m_W = 0$ nothing is known about any centroid inside W and the result is
+/// the trivial bound $d_m(W)$ (no centroid is then defined, and 0 when W is empty); when
+/// $m_U = 0 < m_W$ the formula gives $d_m(W)$ too. The mass ratio is clamped to [0, 1], so
+/// rounding can never make the bound negative.
+///
+/// Fails with [`Error::NonFinite`](crate::Error::NonFinite) or
+/// [`Error::Negative`](crate::Error::Negative) for a bad diameter.
+pub fn centroid_error_bound_from_moments(
+    inner: &Moments,
+    outer: &Moments,
+    outer_diameter: f64,
+) -> Result<f64> {
+    let dm = ensure_non_negative("outer diameter", outer_diameter)?;
+    let ratio = if outer.mass() > 0.0 {
+        (inner.mass() / outer.mass()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    Ok(dm * (1.0 - ratio))
+}
+
+/// The Proposition 1 bound for nested regions `inner` ⊆ `outer` (e.g. a robot's gV ⊆ dgV
+/// cells): integrates both masses with [`moments`] and uses `outer`'s
+/// [`diameter`](StarShaped::diameter). See [`centroid_error_bound_from_moments`] for the
+/// statement and the zero-mass convention.
+///
+/// Errors as [`moments`].
+///
+/// ```
+/// use coverage_control::coverage::{Uniform, centroid_error_bound};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use nalgebra::Point2;
+///
+/// let inner = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(1.0, 1.0))?;
+/// let outer = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+/// let b = centroid_error_bound(&inner, &outer, &Uniform::new())?;
+/// assert!((b - 5.0_f64.sqrt() * 0.5).abs() < 1e-12);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn centroid_error_bound<U, W, D>(inner: &U, outer: &W, density: &D) -> Result<f64>
+where
+    U: StarShaped + ?Sized,
+    W: StarShaped + ?Sized,
+    D: Density + ?Sized,
+{
+    let mi = moments(inner, density)?;
+    let mo = moments(outer, density)?;
+    centroid_error_bound_from_moments(&mi, &mo, outer.diameter())
+}

@@ -1,0 +1,286 @@
+//! The Gaussian bump φ(q) = w exp(−½ (q − μ)ᵀ Σ⁻¹ (q − μ)), integrated semi-analytically.
+
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
+
+use nalgebra::{Matrix2, Point2, Vector2};
+
+use super::density::{Density, Triangle};
+use super::moments::Moments;
+use super::quadrature::{self, KRONROD_NODES, KRONROD_WEIGHTS};
+use crate::error::{
+    Error, Result, ensure_finite, ensure_finite_point, ensure_non_negative, ensure_positive,
+};
+
+/// A Gaussian-shaped weight $\varphi(q) = w\,\exp(-\tfrac12 (q-\mu)^\top\Sigma^{-1}(q-\mu))$
+/// with peak value w (1 by default): a weight, not a probability density.
+///
+/// The paper's $\varphi(q) = \exp(-|q - (2,2)|^2/25)$ is
+/// `Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())`.
+///
+/// # Integration
+/// With Σ = LLᵀ (Cholesky), q = μ + Lz maps each triangle to a triangle in z, where the weight
+/// is $e^{-|z|^2/2}$. The z-triangle is cut at its middle vertex into two pieces bounded by
+/// straight lines y = lo(x), y = hi(x); in y the integrals of $e^{-y^2/2}$, $y e^{-y^2/2}$ and
+/// $y^2e^{-y^2/2}$ have closed forms in erf/erfc (from `libm`, with erfc on the tails so that
+/// nothing cancels), and the remaining integral in x is adaptive Gauss–Kronrod (7/15 points)
+/// on all six moments at once, to the requested relative tolerance. Short inner intervals use
+/// the 15-point Kronrod rule instead of the closed forms, which would cancel there.
+///
+/// ```
+/// use coverage_control::coverage::{Density, Gaussian};
+/// use nalgebra::{Matrix2, Point2};
+///
+/// let g = Gaussian::new(Point2::new(1.0, 0.0), Matrix2::new(2.0, 0.5, 0.5, 1.0))?.with_weight(3.0)?;
+/// assert!((g.value(&Point2::new(1.0, 0.0)) - 3.0).abs() < 1e-15);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gaussian {
+    mean: Point2<f64>,
+    chol: Matrix2<f64>,
+    inv_chol: Matrix2<f64>,
+    weight: f64,
+}
+
+impl Gaussian {
+    /// An isotropic bump exp(−|q − centre|²/(2σ²)) with peak 1.
+    ///
+    /// Fails with [`Error::NonFinite`] or [`Error::NonPositive`] for a bad centre or σ.
+    pub fn isotropic(center: Point2<f64>, sigma: f64) -> Result<Self> {
+        let sigma = ensure_positive("sigma", sigma)?;
+        Self::new(center, Matrix2::identity() * (sigma * sigma))
+    }
+
+    /// A bump with full covariance Σ (symmetric positive definite) and peak 1.
+    ///
+    /// Fails with [`Error::NonFinite`] for a non-finite entry and
+    /// [`Error::NotPositiveDefinite`] for an asymmetric or not positive definite Σ.
+    pub fn new(mean: Point2<f64>, covariance: Matrix2<f64>) -> Result<Self> {
+        ensure_finite_point("mean", &mean)?;
+        for (k, v) in covariance.iter().enumerate() {
+            ensure_finite(format!("covariance entry {k}"), *v)?;
+        }
+        let not_pd = || Error::NotPositiveDefinite {
+            what: "Gaussian covariance".into(),
+        };
+        let scale = covariance.abs().max();
+        if (covariance[(0, 1)] - covariance[(1, 0)]).abs() > 1e-12 * scale {
+            return Err(not_pd());
+        }
+        let sym = (covariance + covariance.transpose()) * 0.5;
+        let chol = sym.cholesky().ok_or_else(not_pd)?.l();
+        let inv_chol = chol.try_inverse().ok_or_else(not_pd)?;
+        if chol[(0, 0)] <= 0.0 || chol[(1, 1)] <= 0.0 || !inv_chol.iter().all(|v| v.is_finite()) {
+            return Err(not_pd());
+        }
+        Ok(Self {
+            mean,
+            chol,
+            inv_chol,
+            weight: 1.0,
+        })
+    }
+
+    /// The same bump with peak value `weight` (≥ 0, finite).
+    pub fn with_weight(mut self, weight: f64) -> Result<Self> {
+        self.weight = ensure_non_negative("Gaussian weight", weight)?;
+        Ok(self)
+    }
+
+    /// The centre μ.
+    pub fn mean(&self) -> Point2<f64> {
+        self.mean
+    }
+
+    /// The covariance Σ.
+    pub fn covariance(&self) -> Matrix2<f64> {
+        self.chol * self.chol.transpose()
+    }
+
+    /// The peak value w.
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+}
+
+impl Density for Gaussian {
+    fn value(&self, q: &Point2<f64>) -> f64 {
+        let z = self.inv_chol * (q - self.mean);
+        self.weight * (-0.5 * z.norm_squared()).exp()
+    }
+
+    fn triangle_moments(&self, t: &Triangle, rel_tol: f64) -> Result<Moments> {
+        if self.weight == 0.0 {
+            return Ok(Moments::zero());
+        }
+        let z = t.map(|p| Point2::from(self.inv_chol * (p - self.mean)));
+        let Some(w) = whitened_moments(&z, rel_tol)? else {
+            return Ok(Moments::zero());
+        };
+        let scale = self.weight * self.chol[(0, 0)] * self.chol[(1, 1)];
+        let mass = scale * w.mass;
+        if !(mass > 0.0) {
+            return Ok(Moments::zero());
+        }
+        let centroid = self.mean + self.chol * w.centroid.coords;
+        let metric = self.chol.transpose() * self.chol;
+        let central = scale * (metric.component_mul(&w.central)).sum();
+        Moments::from_central(mass, centroid, central.max(0.0))
+    }
+}
+
+/// Moments of e^{−|z|²/2} over a triangle: mass, centroid and central second-moment matrix.
+pub(crate) struct WhitenedMoments {
+    pub(crate) mass: f64,
+    pub(crate) centroid: Point2<f64>,
+    pub(crate) central: Matrix2<f64>,
+}
+
+/// `None` for a degenerate triangle or one whose mass underflows to zero.
+pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<WhitenedMoments>> {
+    let mut p = *z;
+    p.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let [p0, p1, p2] = p;
+    if !(p2.x > p0.x) {
+        return Ok(None);
+    }
+    // Moments are taken about the vertex average, which keeps them well scaled.
+    let a = Point2::from((p0.coords + p1.coords + p2.coords) / 3.0);
+    let size = (p2 - p0).norm().max((p1 - p0).norm()).max((p2 - p1).norm());
+    let scales = [1.0, size, size, size * size, size * size, size * size];
+    let long = |x: f64| p0.y + (x - p0.x) * ((p2.y - p0.y) / (p2.x - p0.x));
+    let mut total = [0.0; 6];
+    let mut piece = |x0: f64, x1: f64, short: &dyn Fn(f64) -> f64| -> Result<()> {
+        let strip = |x: f64| -> Result<[f64; 6]> {
+            let (ya, yb) = (long(x), short(x));
+            let (h0, h1, h2) = inner_moments(ya.min(yb), ya.max(yb), a.y);
+            let e = (-0.5 * x * x).exp();
+            let dx = x - a.x;
+            Ok([
+                e * h0,
+                e * dx * h0,
+                e * h1,
+                e * dx * dx * h0,
+                e * dx * h1,
+                e * h2,
+            ])
+        };
+        let r = quadrature::integrate(strip, x0, x1, rel_tol, scales)?;
+        for (t, v) in total.iter_mut().zip(r) {
+            *t += v;
+        }
+        Ok(())
+    };
+    if p1.x > p0.x {
+        let s = (p1.y - p0.y) / (p1.x - p0.x);
+        piece(p0.x, p1.x, &|x| p0.y + (x - p0.x) * s)?;
+    }
+    if p2.x > p1.x {
+        let s = (p2.y - p1.y) / (p2.x - p1.x);
+        piece(p1.x, p2.x, &|x| p1.y + (x - p1.x) * s)?;
+    }
+    let [m, fx, fy, sxx, sxy, syy] = total;
+    if !(m > 0.0) {
+        return Ok(None);
+    }
+    let d = Vector2::new(fx, fy) / m;
+    let central = Matrix2::new(sxx, sxy, sxy, syy) - d * d.transpose() * m;
+    Ok(Some(WhitenedMoments {
+        mass: m,
+        centroid: a + d,
+        central,
+    }))
+}
+
+/// ∫_lo^hi (y − a)^k e^{−y²/2} dy for k = 0, 1, 2.
+fn inner_moments(lo: f64, hi: f64, a: f64) -> (f64, f64, f64) {
+    let d = hi - lo;
+    if !(d > 0.0) {
+        return (0.0, 0.0, 0.0);
+    }
+    let reach = 1.0_f64.max(lo.abs()).max(hi.abs());
+    if d * reach <= 1.0 {
+        // Short interval (in units of the local decay length): the closed forms would cancel,
+        // while the 15-point Kronrod rule is exact to rounding for this smooth integrand.
+        let (half, mid) = (0.5 * d, 0.5 * (lo + hi));
+        let (mut h0, mut h1, mut h2) = (0.0, 0.0, 0.0);
+        for k in 0..8 {
+            let w = KRONROD_WEIGHTS[k] * half;
+            let nodes: &[f64] = if k == 7 { &[0.0] } else { &[-1.0, 1.0] };
+            for s in nodes {
+                let y = mid + s * KRONROD_NODES[k] * half;
+                let e = w * (-0.5 * y * y).exp();
+                let u = y - a;
+                h0 += e;
+                h1 += e * u;
+                h2 += e * u * u;
+            }
+        }
+        return (h0, h1, h2);
+    }
+    let (elo, ehi) = ((-0.5 * lo * lo).exp(), (-0.5 * hi * hi).exp());
+    let g0 = gauss_interval(lo, hi);
+    let g1 = elo - ehi;
+    let g2 = g0 + lo * elo - hi * ehi;
+    (g0, g1 - a * g0, g2 - 2.0 * a * g1 + a * a * g0)
+}
+
+/// ∫_lo^hi e^{−y²/2} dy, through erfc on either tail so that the difference does not cancel.
+fn gauss_interval(lo: f64, hi: f64) -> f64 {
+    let c = (0.5 * PI).sqrt();
+    let s = FRAC_1_SQRT_2;
+    if lo >= 0.0 {
+        c * (libm::erfc(lo * s) - libm::erfc(hi * s))
+    } else if hi <= 0.0 {
+        c * (libm::erfc(-hi * s) - libm::erfc(-lo * s))
+    } else {
+        c * (libm::erf(hi * s) - libm::erf(lo * s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inner_moments_agree_across_branches() {
+        // Where both branches apply, the Kronrod rule and the closed forms agree.
+        for &(lo, hi, a) in &[(-0.6, 0.35, 0.1), (0.2, 0.9, 0.5), (-1.0, -0.1, -0.4)] {
+            let (half, mid) = (0.5 * (hi - lo), 0.5 * (lo + hi));
+            let mut q = (0.0, 0.0, 0.0);
+            for k in 0..8 {
+                let w = KRONROD_WEIGHTS[k] * half;
+                let nodes: &[f64] = if k == 7 { &[0.0] } else { &[-1.0, 1.0] };
+                for s in nodes {
+                    let y: f64 = mid + s * KRONROD_NODES[k] * half;
+                    let e = w * (-0.5 * y * y).exp();
+                    q.0 += e;
+                    q.1 += e * (y - a);
+                    q.2 += e * (y - a) * (y - a);
+                }
+            }
+            let (elo, ehi) = ((-0.5 * lo * lo).exp(), (-0.5 * hi * hi).exp());
+            let g0 = gauss_interval(lo, hi);
+            let g1 = elo - ehi;
+            let g2 = g0 + lo * elo - hi * ehi;
+            let closed = (g0, g1 - a * g0, g2 - 2.0 * a * g1 + a * a * g0);
+            assert!((q.0 - closed.0).abs() < 1e-14);
+            assert!((q.1 - closed.1).abs() < 1e-14);
+            assert!((q.2 - closed.2).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn rejects_bad_covariances() {
+        let m = Point2::origin();
+        assert!(Gaussian::new(m, Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_err());
+        assert!(Gaussian::new(m, Matrix2::new(1.0, 0.1, 0.0, 1.0)).is_err());
+        assert!(Gaussian::isotropic(m, 0.0).is_err());
+        assert!(
+            Gaussian::isotropic(m, 1.0)
+                .unwrap()
+                .with_weight(-1.0)
+                .is_err()
+        );
+    }
+}

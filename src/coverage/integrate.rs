@@ -1,0 +1,78 @@
+//! Moments of a density over a star-shaped region, by fanning it into triangles.
+
+use super::density::{Density, Triangle, signed_area2};
+use super::moments::{FanAccumulator, Moments};
+use super::region::StarShaped;
+use crate::error::{Result, ensure_finite_point, ensure_positive};
+
+/// The relative tolerance [`moments`] uses.
+pub const DEFAULT_REL_TOL: f64 = 1e-10;
+
+/// Moments of `density` over `region` (a [`Cell`](crate::Cell) or a
+/// [`ConvexPolygon`](crate::ConvexPolygon)), to the default relative tolerance
+/// [`DEFAULT_REL_TOL`].
+///
+/// An empty region (fewer than three vertices) has zero moments. Errors as
+/// [`moments_with_tolerance`].
+///
+/// ```
+/// use coverage_control::coverage::{Gaussian, moments};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use nalgebra::Point2;
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
+/// let phi = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())?;
+/// let m = moments(&region, &phi)?;
+/// let c = m.centroid().expect("positive mass");
+/// assert!(region.contains(&c));
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn moments<R, D>(region: &R, density: &D) -> Result<Moments>
+where
+    R: StarShaped + ?Sized,
+    D: Density + ?Sized,
+{
+    moments_with_tolerance(region, density, DEFAULT_REL_TOL)
+}
+
+/// Moments of `density` over `region` with relative tolerance `rel_tol`.
+///
+/// The region is fanned into the triangles (centre, vₖ, vₖ₊₁) about its
+/// [`star_center`](StarShaped::star_center); each triangle's moments come from
+/// [`Density::triangle_moments`] with the same `rel_tol`, and the pieces are summed with their
+/// orientation's sign. The error of the mass is then at most about `rel_tol` × mass, and that
+/// of the first and second moments `rel_tol` × the integral of |q − o|·φ and |q − o|²·φ, o a
+/// point of the triangle, before shifting to the origin (see the [module docs](super)).
+///
+/// Fails with [`Error::NonPositive`](crate::Error::NonPositive) for a tolerance that is not
+/// positive, [`Error::NonFinite`](crate::Error::NonFinite) for a non-finite vertex, and passes
+/// on the density's errors ([`Error::InvalidDensity`](crate::Error::InvalidDensity),
+/// [`Error::NoConvergence`](crate::Error::NoConvergence)).
+pub fn moments_with_tolerance<R, D>(region: &R, density: &D, rel_tol: f64) -> Result<Moments>
+where
+    R: StarShaped + ?Sized,
+    D: Density + ?Sized,
+{
+    ensure_positive("relative tolerance", rel_tol)?;
+    let v = region.boundary();
+    let n = v.len();
+    if n < 3 {
+        return Ok(Moments::zero());
+    }
+    let center = region.star_center();
+    ensure_finite_point("star centre", &center)?;
+    for (k, p) in v.iter().enumerate() {
+        ensure_finite_point(format!("vertex {k}"), p)?;
+    }
+    let mut acc = FanAccumulator::new(center);
+    for k in 0..n {
+        let tri: Triangle = [center, v[k], v[(k + 1) % n]];
+        let area2 = signed_area2(&tri);
+        if area2 == 0.0 {
+            continue;
+        }
+        let piece = density.triangle_moments(&tri, rel_tol)?;
+        acc.add(&piece, area2.signum());
+    }
+    Ok(acc.finish())
+}

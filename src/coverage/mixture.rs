@@ -1,0 +1,61 @@
+//! A sum of Gaussian bumps.
+
+use nalgebra::Point2;
+
+use super::density::{Density, Triangle};
+use super::gaussian::Gaussian;
+use super::moments::Moments;
+use crate::error::{Error, Result};
+
+/// φ(q) = Σₖ φₖ(q), a sum of [`Gaussian`] bumps (each with its own peak weight).
+///
+/// Moments are the sums of the components' semi-analytic moments, each to the requested
+/// relative tolerance, so the sum meets it too.
+///
+/// ```
+/// use coverage_control::coverage::{Density, Gaussian, GaussianMixture};
+/// use nalgebra::Point2;
+///
+/// let phi = GaussianMixture::new(vec![
+///     Gaussian::isotropic(Point2::new(2.0, 2.0), 1.0)?,
+///     Gaussian::isotropic(Point2::new(8.0, 7.0), 2.0)?.with_weight(0.5)?,
+/// ])?;
+/// assert!(phi.value(&Point2::new(2.0, 2.0)) > 1.0);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianMixture {
+    components: Vec<Gaussian>,
+}
+
+impl GaussianMixture {
+    /// A mixture of at least one component ([`Error::InvalidParameter`] for none).
+    pub fn new(components: Vec<Gaussian>) -> Result<Self> {
+        if components.is_empty() {
+            return Err(Error::InvalidParameter {
+                name: "mixture components".into(),
+                reason: "a mixture needs at least one Gaussian".into(),
+            });
+        }
+        Ok(Self { components })
+    }
+
+    /// The components.
+    pub fn components(&self) -> &[Gaussian] {
+        &self.components
+    }
+}
+
+impl Density for GaussianMixture {
+    fn value(&self, q: &Point2<f64>) -> f64 {
+        self.components.iter().map(|g| g.value(q)).sum()
+    }
+
+    fn triangle_moments(&self, t: &Triangle, rel_tol: f64) -> Result<Moments> {
+        let mut total = Moments::zero();
+        for g in &self.components {
+            total += g.triangle_moments(t, rel_tol)?;
+        }
+        Ok(total)
+    }
+}
