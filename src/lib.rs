@@ -35,6 +35,7 @@ pub mod estimation;
 pub mod geometry;
 pub mod planner;
 
+pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};
 pub use estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 pub use geometry::{Cell, CellKind, ConvexPolygon, Disk, Partitioner};
