@@ -34,6 +34,7 @@ pub mod coverage;
 pub mod estimation;
 pub mod geometry;
 pub mod planner;
+pub mod sim;
 
 pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};

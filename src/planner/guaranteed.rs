@@ -98,9 +98,11 @@ impl GuaranteedCoverageOptions {
 ///    $w$, clipped to the speed limit times `dt`; the desired velocity $w/\Delta t$ goes
 ///    through [`UnicycleTracker`] to $(v, \omega)$.
 ///
-/// A robot whose gV cell is empty (its disk meets a neighbour's) steers toward the centroid of
-/// its dgV cell, which always contains its disk centre: that moves it away from the crowd
-/// until the disks separate. Its report then has `centroid: None`.
+/// A robot whose gV cell is empty (its disk meets a neighbour's) has no guaranteed centroid to
+/// steer to; it falls back to the centroid of its ordinary Voronoi cell about the disk
+/// centres (the certainty-equivalent cell). That centroid lies on the robot's own side of
+/// every neighbour, so crowded robots spread out until their disks separate. Its report then
+/// has `centroid: None` and that fallback as `target`.
 ///
 /// ```
 /// use coverage_control::coverage::Gaussian;
@@ -129,7 +131,7 @@ impl GuaranteedCoverageOptions {
 /// assert!(out.reports.iter().all(|r| r.target.x < r.pose.x));
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct GuaranteedCoverage<D> {
     region: ConvexPolygon,
     density: D,
@@ -200,6 +202,15 @@ impl<D: Density> GuaranteedCoverage<D> {
         moments_with_tolerance(cell, &self.density, self.options.moment_tolerance)
     }
 
+    /// Where a robot with an empty gV cell heads: the centroid of its ordinary Voronoi cell
+    /// about the disk centres, the best guess of its true cell, whose centroid lies on its own
+    /// side of every neighbour and so moves crowded robots apart.
+    fn fallback_target(&mut self, i: usize, disks: &[Disk]) -> Result<Option<Point2<f64>>> {
+        let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
+        let cell = self.partitioner.voronoi_cell(i, &self.region, &sites)?;
+        Ok(self.moments(&cell)?.centroid())
+    }
+
     /// Proposition 1 bound of robot `i` with its centre moved to `centre`, from its own cells.
     fn bound_at(&mut self, i: usize, disks: &[Disk], centre: Point2<f64>) -> Result<f64> {
         let mut moved = disks.to_vec();
@@ -255,7 +266,12 @@ impl<D: Density> Planner for GuaranteedCoverage<D> {
         self.team.ids()
     }
 
-    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()> {
+    fn add_robot(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
         self.team.add(
             id,
             pose,
@@ -282,7 +298,12 @@ impl<D: Density> Planner for GuaranteedCoverage<D> {
                 .iter()
                 .map(|e| self.team.members[e.member].slam.position()),
         )?;
-        let disks = disks(&self.team, &estimates, &sites, Some(self.options.confidence))?;
+        let disks = disks(
+            &self.team,
+            &estimates,
+            &sites,
+            Some(self.options.confidence),
+        )?;
         let (mut gv, mut dgv) = (std::mem::take(&mut self.gv), std::mem::take(&mut self.dgv));
         let partitioned = self.partitioner.guaranteed_and_dual_cells_into(
             &self.region,
@@ -291,7 +312,8 @@ impl<D: Density> Planner for GuaranteedCoverage<D> {
             &mut gv,
             &mut dgv,
         );
-        let result = partitioned.and_then(|()| self.plan(input, &estimates, &disks, &moved, &gv, &dgv));
+        let result =
+            partitioned.and_then(|()| self.plan(input, &estimates, &disks, &moved, &gv, &dgv));
         self.gv = gv;
         self.dgv = dgv;
         result
@@ -314,13 +336,16 @@ impl<D: Density> GuaranteedCoverage<D> {
             let (mg, md) = (self.moments(&gv[i])?, self.moments(&dgv[i])?);
             let bound = centroid_error_bound_from_moments(&mg, &md, dgv[i].diameter())?;
             let mean = disks[i].center();
-            let member = &self.team.members[e.member];
-            let expected = expected_cell_cost(&mg, &mean, &member.slam.position_covariance())?;
+            let covariance = self.team.members[e.member].slam.position_covariance();
+            let expected = expected_cell_cost(&mg, &mean, &covariance)?;
             let centroid = mg.centroid();
-            // An empty gV cell: head for the dgV centroid, which moves the robot off the crowd.
-            let target = centroid.or_else(|| md.centroid()).unwrap_or(mean);
+            let target = match centroid {
+                Some(c) => c,
+                None => self.fallback_target(i, disks)?.unwrap_or(mean),
+            };
             // With Nesterov momentum the gradient is taken at the look-ahead point.
-            let mut gradient = member.descent.lookahead(&mean) - target;
+            let look = self.team.members[e.member].descent.lookahead(&mean);
+            let mut gradient = look - target;
             if self.options.centroid_error_weight > 0.0 {
                 let gb = self.bound_gradient(i, disks, bound)?;
                 gradient += self.options.centroid_error_weight * gb;

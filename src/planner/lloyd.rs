@@ -69,7 +69,7 @@ impl Default for LloydOptions {
 /// assert!((out.reports[0].target - Point2::new(1.0, 0.5)).norm() < 1e-9);
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Lloyd<D> {
     region: ConvexPolygon,
     density: D,
@@ -129,7 +129,12 @@ impl<D: Density> Planner for Lloyd<D> {
         self.team.ids()
     }
 
-    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()> {
+    fn add_robot(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
         let gains = self.gains();
         self.team.add(
             id,

@@ -44,7 +44,12 @@ pub trait Planner {
 
     /// Adds robot `id` with initial pose belief N(`pose`, `covariance`). Fails if `id` is
     /// already in the team or the belief is invalid.
-    fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>, covariance: Matrix3<f64>) -> Result<()>;
+    fn add_robot(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()>;
 
     /// Removes robot `id`. Fails if it is not in the team.
     fn remove_robot(&mut self, id: RobotId) -> Result<()>;

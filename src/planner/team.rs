@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::step::{RobotId, StepInput};
 use crate::control::{MomentumDescent, MomentumGains};
-use crate::error::{Error, Result, ensure_finite, ensure_positive};
+use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
 use crate::estimation::{Association, EkfSlam, RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::{ConvexPolygon, Disk};
 
@@ -102,7 +102,7 @@ impl Team {
             ensure_finite(format!("robot {} odometry v", r.id), r.odometry.x)?;
             ensure_finite(format!("robot {} odometry omega", r.id), r.odometry.y)?;
             for (j, z) in r.observations.iter().enumerate() {
-                ensure_finite(format!("robot {} observation {j} range", r.id), z.range)?;
+                ensure_non_negative(format!("robot {} observation {j} range", r.id), z.range)?;
                 ensure_finite(format!("robot {} observation {j} bearing", r.id), z.bearing)?;
             }
             order.push(k);

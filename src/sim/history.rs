@@ -118,6 +118,10 @@ impl History {
             .iter()
             .flat_map(|s| s.inside_disk.iter())
             .fold((0usize, 0usize), |(h, n), &b| (h + usize::from(b), n + 1));
-        if n == 0 { f64::NAN } else { hits as f64 / n as f64 }
+        if n == 0 {
+            f64::NAN
+        } else {
+            hits as f64 / n as f64
+        }
     }
 }

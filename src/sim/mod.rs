@@ -8,16 +8,23 @@
 //! the robots.
 
 mod history;
+#[cfg(feature = "scenario")]
+mod scenario;
 mod world;
 
 pub use history::{History, StepRecord};
+#[cfg(feature = "scenario")]
+pub use scenario::{
+    BoxedDensity, DensitySpec, GaussianSpec, LandmarksSpec, NoiseSpec, PlannerSpec, RegionSpec,
+    RobotsSpec, Scenario, SensorSpec,
+};
 pub use world::World;
 
 use nalgebra::Vector2;
 
 use crate::coverage::{Density, coverage_cost};
 use crate::error::{Error, Result};
-use crate::geometry::{Partitioner};
+use crate::geometry::Partitioner;
 use crate::planner::{Planner, RobotInput, StepInput};
 
 /// Runs `planner` in `world` for `steps` control periods of `dt` seconds.
@@ -107,7 +114,7 @@ where
                 .reports
                 .iter()
                 .zip(&truth)
-                .map(|(r, p)| (p - r.pose.xy()).norm() <= r.disk.radius())
+                .map(|(r, p)| (p.coords - r.pose.xy()).norm() <= r.disk.radius())
                 .collect(),
             true_cost,
             expected_cost: out.expected_cost,

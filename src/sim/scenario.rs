@@ -4,7 +4,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use super::{History, World, run};
@@ -311,7 +311,10 @@ fn non_negative(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(field(name, format!("must be finite and non-negative, got {v}")))
+        Err(field(
+            name,
+            format!("must be finite and non-negative, got {v}"),
+        ))
     }
 }
 
@@ -371,16 +374,25 @@ impl Scenario {
         positive("sensor.max_range", self.sensor.max_range)?;
         let fov = positive("sensor.field_of_view_deg", self.sensor.field_of_view_deg)?;
         if fov > 360.0 {
-            return Err(field("sensor.field_of_view_deg", format!("must be at most 360, got {fov}")));
+            return Err(field(
+                "sensor.field_of_view_deg",
+                format!("must be at most 360, got {fov}"),
+            ));
         }
         let p = &self.planner;
         if !(p.confidence > 0.0 && p.confidence < 1.0) {
-            return Err(field("planner.confidence", format!("must lie in (0, 1), got {}", p.confidence)));
+            return Err(field(
+                "planner.confidence",
+                format!("must lie in (0, 1), got {}", p.confidence),
+            ));
         }
         positive("planner.arc_tolerance", p.arc_tolerance)?;
         positive("planner.step_size", p.step_size)?;
         if !(0.0..1.0).contains(&p.momentum) {
-            return Err(field("planner.momentum", format!("must lie in [0, 1), got {}", p.momentum)));
+            return Err(field(
+                "planner.momentum",
+                format!("must lie in [0, 1), got {}", p.momentum),
+            ));
         }
         positive("planner.max_speed", p.max_speed)?;
         positive("planner.max_turn_rate", p.max_turn_rate)?;
@@ -388,7 +400,10 @@ impl Scenario {
         let region = self.region()?;
         for (k, q) in self.initial_poses()?.iter().enumerate() {
             if !region.contains(&Point2::new(q.x, q.y)) {
-                return Err(field(&format!("robots.poses[{k}]"), "lies outside the region"));
+                return Err(field(
+                    &format!("robots.poses[{k}]"),
+                    "lies outside the region",
+                ));
             }
         }
         Ok(())
@@ -413,7 +428,8 @@ impl Scenario {
         };
         Ok(match &self.density {
             DensitySpec::Uniform { weight } => Box::new(
-                Uniform::with_weight(*weight).map_err(|e| field("density.weight", e.to_string()))?,
+                Uniform::with_weight(*weight)
+                    .map_err(|e| field("density.weight", e.to_string()))?,
             ),
             DensitySpec::Gaussian {
                 center,
@@ -425,7 +441,12 @@ impl Scenario {
                     .iter()
                     .enumerate()
                     .map(|(k, g)| {
-                        gaussian(&format!("density.components[{k}]"), &g.center, g.sigma, g.weight)
+                        gaussian(
+                            &format!("density.components[{k}]"),
+                            &g.center,
+                            g.sigma,
+                            g.weight,
+                        )
                     })
                     .collect::<Result<Vec<_>>>()?;
                 Box::new(
@@ -464,7 +485,11 @@ impl Scenario {
                 && region.project(&q).is_ok()
                 && distance_to_boundary(&region, &q) >= m;
             if inside {
-                out.push(Vector3::new(q.x, q.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)));
+                out.push(Vector3::new(
+                    q.x,
+                    q.y,
+                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                ));
             }
         }
         Ok(out)
@@ -511,7 +536,10 @@ impl Scenario {
     /// The sensor model.
     pub fn sensor(&self) -> Result<RangeBearing> {
         RangeBearing::new(
-            Matrix2::from_diagonal(&Vector2::new(self.noise.range.powi(2), self.noise.bearing.powi(2))),
+            Matrix2::from_diagonal(&Vector2::new(
+                self.noise.range.powi(2),
+                self.noise.bearing.powi(2),
+            )),
             self.sensor.max_range,
             self.sensor.field_of_view_deg.to_radians().min(TAU),
         )
@@ -584,8 +612,13 @@ impl Scenario {
             slam: self.slam_options(),
             ..GuaranteedCoverageOptions::default()
         };
-        let mut planner =
-            GuaranteedCoverage::new(self.region()?, self.density()?, self.motion()?, self.sensor()?, options)?;
+        let mut planner = GuaranteedCoverage::new(
+            self.region()?,
+            self.density()?,
+            self.motion()?,
+            self.sensor()?,
+            options,
+        )?;
         self.add_team(&mut planner)?;
         Ok(planner)
     }
@@ -600,7 +633,13 @@ impl Scenario {
             slam: self.slam_options(),
             ..LloydOptions::default()
         };
-        let mut planner = Lloyd::new(self.region()?, self.density()?, self.motion()?, self.sensor()?, options)?;
+        let mut planner = Lloyd::new(
+            self.region()?,
+            self.density()?,
+            self.motion()?,
+            self.sensor()?,
+            options,
+        )?;
         self.add_team(&mut planner)?;
         Ok(planner)
     }

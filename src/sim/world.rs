@@ -36,7 +36,7 @@ use crate::planner::{RobotCommand, RobotId};
 /// assert!((world.pose(0).unwrap().x - 5.5).abs() < 0.05);
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct World {
     region: ConvexPolygon,
     landmarks: Vec<Point2<f64>>,
@@ -171,6 +171,11 @@ impl World {
             for (id, l) in self.landmarks.iter().enumerate() {
                 if self.sensor.in_view(pose, l) {
                     let z = self.sensor.sample(pose, l, &mut self.rng);
+                    // Noise can push a very close landmark's range below zero; a real sensor
+                    // reports no return then.
+                    if z.x <= 0.0 {
+                        continue;
+                    }
                     seen.push(Observation::from_measurement(
                         &z,
                         self.report_ids.then_some(id),
