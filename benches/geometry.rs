@@ -1,1 +1,98 @@
-fn main() {}
+//! Partition timings: V, gV, dgV (and gV+dgV from one search) for N = 10 … 10,000 robots at
+//! unit mean spacing (a √N × √N square), radii 5–15 % of the spacing, tolerance 10⁻³; and our
+//! bounded Voronoi against geo's Voronoi clipped to the same square.
+
+use std::hint::black_box;
+
+use coverage_control::geometry::{ConvexPolygon, Disk, Partitioner};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use geo::{Voronoi, VoronoiClip, VoronoiParams};
+use nalgebra::Point2;
+use rand::{RngExt, SeedableRng};
+
+const SIZES: [usize; 4] = [10, 100, 1_000, 10_000];
+const TOLERANCE: f64 = 1e-3;
+
+fn scenario(n: usize) -> (ConvexPolygon, Vec<Disk>) {
+    let side = (n as f64).sqrt();
+    let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(side, side))
+        .expect("valid square");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(n as u64);
+    let disks = (0..n)
+        .map(|_| {
+            let c = Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side));
+            Disk::new(c, rng.random_range(0.05..0.15)).expect("valid disk")
+        })
+        .collect();
+    (region, disks)
+}
+
+fn partitions(c: &mut Criterion) {
+    let mut group = c.benchmark_group("partition");
+    group.sample_size(10);
+    for n in SIZES {
+        let (region, disks) = scenario(n);
+        let sites: Vec<_> = disks.iter().map(Disk::center).collect();
+        let mut p = Partitioner::new();
+        group.bench_with_input(BenchmarkId::new("voronoi", n), &n, |b, _| {
+            b.iter(|| black_box(p.voronoi_cells(&region, &sites).expect("ok")))
+        });
+        group.bench_with_input(BenchmarkId::new("guaranteed", n), &n, |b, _| {
+            b.iter(|| black_box(p.guaranteed_cells(&region, &disks, TOLERANCE).expect("ok")))
+        });
+        group.bench_with_input(BenchmarkId::new("dual_guaranteed", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(
+                    p.dual_guaranteed_cells(&region, &disks, TOLERANCE)
+                        .expect("ok"),
+                )
+            })
+        });
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        group.bench_with_input(BenchmarkId::new("gv_and_dgv_reused", n), &n, |b, _| {
+            b.iter(|| {
+                p.guaranteed_and_dual_cells_into(&region, &disks, TOLERANCE, &mut gv, &mut dgv)
+                    .expect("ok");
+                black_box((&gv, &dgv));
+            })
+        });
+    }
+    group.finish();
+}
+
+fn against_geo(c: &mut Criterion) {
+    let mut group = c.benchmark_group("bounded_voronoi");
+    group.sample_size(10);
+    for n in SIZES {
+        let (region, disks) = scenario(n);
+        let sites: Vec<_> = disks.iter().map(Disk::center).collect();
+        let (lo, hi) = region.bounding_box();
+        let clip = geo::Rect::new(geo::coord! {x: lo.x, y: lo.y}, geo::coord! {x: hi.x, y: hi.y})
+            .to_polygon();
+        let points = geo::MultiPoint::from(
+            sites
+                .iter()
+                .map(|p| geo::Point::new(p.x, p.y))
+                .collect::<Vec<_>>(),
+        );
+        let mut p = Partitioner::new();
+        group.bench_with_input(BenchmarkId::new("ours", n), &n, |b, _| {
+            b.iter(|| black_box(p.voronoi_cells(&region, &sites).expect("ok")))
+        });
+        group.bench_with_input(BenchmarkId::new("geo_clipped", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(
+                    points
+                        .voronoi_cells_with_params(
+                            VoronoiParams::new().clip(VoronoiClip::Polygon(&clip)),
+                        )
+                        .expect("ok"),
+                )
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, partitions, against_geo);
+criterion_main!(benches);
