@@ -67,8 +67,11 @@ fn against_geo(c: &mut Criterion) {
         let (region, disks) = scenario(n);
         let sites: Vec<_> = disks.iter().map(Disk::center).collect();
         let (lo, hi) = region.bounding_box();
-        let clip = geo::Rect::new(geo::coord! {x: lo.x, y: lo.y}, geo::coord! {x: hi.x, y: hi.y})
-            .to_polygon();
+        let clip = geo::Rect::new(
+            geo::coord! {x: lo.x, y: lo.y},
+            geo::coord! {x: hi.x, y: hi.y},
+        )
+        .to_polygon();
         let points = geo::MultiPoint::from(
             sites
                 .iter()

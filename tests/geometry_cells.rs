@@ -195,11 +195,19 @@ fn bad_input_is_an_error() {
     let twins = [ok, Disk::new(p(3.0, 3.0), 0.2).unwrap(), ok];
     assert!(matches!(
         guaranteed_cells(&region, &twins, 1e-3),
-        Err(Error::CoincidentRobots { first: 0, second: 2, .. })
+        Err(Error::CoincidentRobots {
+            first: 0,
+            second: 2,
+            ..
+        })
     ));
     assert!(matches!(
         voronoi_cells(&region, &[p(1.0, 1.0), p(1.0, 1.0)]),
-        Err(Error::CoincidentRobots { first: 0, second: 1, .. })
+        Err(Error::CoincidentRobots {
+            first: 0,
+            second: 1,
+            ..
+        })
     ));
     let outside = [ok, Disk::new(p(5.0, 1.0), 0.1).unwrap()];
     assert!(matches!(
@@ -218,7 +226,11 @@ fn bad_input_is_an_error() {
     ));
     assert!(matches!(
         guaranteed_cell(3, &region, &[ok], 1e-3),
-        Err(Error::IndexOutOfRange { index: 3, len: 1, .. })
+        Err(Error::IndexOutOfRange {
+            index: 3,
+            len: 1,
+            ..
+        })
     ));
     assert!(matches!(
         dual_guaranteed_cell(1, &region, &[ok], 1e-3),

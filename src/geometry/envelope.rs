@@ -124,10 +124,7 @@ impl Envelope {
     /// Along each piece the radius is largest at an end (the denominator $\omega\cdot v+\sigma$
     /// has one maximum, at the direction of $v$), so the maximum over breakpoints is exact.
     pub(crate) fn max_radius(&self) -> f64 {
-        self.radius
-            .iter()
-            .copied()
-            .fold(self.end_radius, f64::max)
+        self.radius.iter().copied().fold(self.end_radius, f64::max)
     }
 
     /// The centre.
@@ -182,7 +179,12 @@ impl Envelope {
                 } else {
                     o
                 };
-                push_piece(&mut self.scratch_theta, &mut self.scratch_owner, cuts[s], who);
+                push_piece(
+                    &mut self.scratch_theta,
+                    &mut self.scratch_owner,
+                    cuts[s],
+                    who,
+                );
             }
         }
         if !changed {

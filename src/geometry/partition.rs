@@ -100,9 +100,18 @@ struct Wanted {
 }
 
 impl Wanted {
-    const GV: Self = Self { gv: true, dgv: false };
-    const DGV: Self = Self { gv: false, dgv: true };
-    const BOTH: Self = Self { gv: true, dgv: true };
+    const GV: Self = Self {
+        gv: true,
+        dgv: false,
+    };
+    const DGV: Self = Self {
+        gv: false,
+        dgv: true,
+    };
+    const BOTH: Self = Self {
+        gv: true,
+        dgv: true,
+    };
 }
 
 /// Relative distance under which a centre counts as on the region's boundary.
@@ -644,8 +653,8 @@ mod tests {
 
     #[test]
     fn pruned_cells_equal_all_pairs_cells() {
-        let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
-            .unwrap();
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0)).unwrap();
         let disks = team(60, 7);
         let tol = 1e-3;
         let mut p = Partitioner::new();

@@ -192,7 +192,8 @@ impl ConvexPolygon {
     /// The centroid $\frac{1}{A}\int q\,dA$ (parry2d's mass properties).
     pub fn centroid(&self) -> Point2<f64> {
         let pts: Vec<_> = self.vertices.iter().map(to_parry).collect();
-        let (_, com) = parry2d_f64::mass_properties::details::convex_polygon_area_and_center_of_mass(&pts);
+        let (_, com) =
+            parry2d_f64::mass_properties::details::convex_polygon_area_and_center_of_mass(&pts);
         from_parry(com)
     }
 
@@ -234,9 +235,8 @@ impl ConvexPolygon {
         if self.signed_distance_inside(p) >= 0.0 {
             return Ok(*p);
         }
-        let shape = parry_polygon(&self.vertices).ok_or(Error::DegenerateRegion {
-            area: self.area(),
-        })?;
+        let shape =
+            parry_polygon(&self.vertices).ok_or(Error::DegenerateRegion { area: self.area() })?;
         let proj = shape.project_local_point(to_parry(p), true);
         Ok(from_parry(proj.point))
     }
@@ -283,7 +283,9 @@ impl ConvexPolygon {
         let u = direction / len;
         let n = self.vertices.len();
         Ok((0..n)
-            .map(|k| Constraint::edge(origin, &self.vertices[k], &self.vertices[(k + 1) % n]).rho(&u))
+            .map(|k| {
+                Constraint::edge(origin, &self.vertices[k], &self.vertices[(k + 1) % n]).rho(&u)
+            })
             .fold(f64::INFINITY, f64::min)
             .max(0.0))
     }
