@@ -14,7 +14,7 @@ use std::collections::BinaryHeap;
 use nalgebra::{Point2, Vector2};
 
 use super::density::{Density, Triangle, checked_value, signed_area2};
-use super::moments::Moments;
+use super::moments::{Moments, from_local_sums};
 use super::quadrature::{ROUNDOFF_FLOOR, kronrod_rule};
 use crate::error::{Error, Result};
 
@@ -198,12 +198,7 @@ fn adapt<D: Density + ?Sized>(
         }
     }
     heap.clear();
-    let [m, fx, fy, s] = value;
-    if !(m > 0.0) {
-        return Ok(Moments::zero());
-    }
-    let d = Vector2::new(fx, fy) / m;
-    Moments::from_central(m, origin + d, (s - m * d.norm_squared()).max(0.0))
+    from_local_sums(origin, value)
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 use nalgebra::{Point2, Vector2};
 
 use super::density::{Density, Triangle, signed_area2};
-use super::moments::Moments;
+use super::moments::{Moments, from_local_sums};
 use crate::error::{Error, Result, ensure_finite_point, ensure_positive};
 
 /// A density given by samples on a regular grid: sample (i, j) sits at
@@ -258,12 +258,7 @@ impl Density for GridDensity {
                 }
             }
         }
-        let [m, fx, fy, s] = sum;
-        if !(m > 0.0) {
-            return Ok(Moments::zero());
-        }
-        let d = Vector2::new(fx, fy) / m;
-        Moments::from_central(m, origin + d, (s - m * d.norm_squared()).max(0.0))
+        from_local_sums(origin, sum)
     }
 }
 

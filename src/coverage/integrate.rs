@@ -53,15 +53,24 @@ where
     R: StarShaped + ?Sized,
     D: Density + ?Sized,
 {
-    ensure_positive("relative tolerance", rel_tol)?;
+    if !(rel_tol.is_finite() && rel_tol > 0.0) {
+        ensure_positive("relative tolerance", rel_tol)?;
+    }
     let v = region.boundary();
     let n = v.len();
     if n < 3 {
         return Ok(Moments::zero());
     }
     let center = region.star_center();
-    ensure_finite_point("star centre", &center)?;
-    for (k, p) in v.iter().enumerate() {
+    if !(center.x.is_finite() && center.y.is_finite()) {
+        ensure_finite_point("star centre", &center)?;
+    }
+    // Format an error message only on failure: this loop is on the hot path.
+    if let Some((k, p)) = v
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !(p.x.is_finite() && p.y.is_finite()))
+    {
         ensure_finite_point(format!("vertex {k}"), p)?;
     }
     let mut acc = FanAccumulator::new(center);
@@ -75,4 +84,46 @@ where
         acc.add(&piece, area2.signum());
     }
     Ok(acc.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Point2;
+
+    use super::*;
+    use crate::coverage::{FnDensity, Gaussian, Uniform};
+    use crate::geometry::{Cell, CellKind};
+
+    fn l_shape(kernel: Point2<f64>) -> Cell {
+        let v = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(2.0, 0.0),
+            Point2::new(2.0, 1.0),
+            Point2::new(1.0, 1.0),
+            Point2::new(1.0, 2.0),
+            Point2::new(0.0, 2.0),
+        ];
+        Cell::from_star_polygon(CellKind::DualGuaranteed, kernel, v)
+    }
+
+    #[test]
+    fn star_shaped_cell_moments_match_its_squares() {
+        // The L is three unit squares; star-shaped about (0.5, 0.5), and about the corner
+        // (0, 0), where two fan triangles are degenerate.
+        for kernel in [Point2::new(0.5, 0.5), Point2::new(0.0, 0.0)] {
+            let cell = l_shape(kernel);
+            let m = moments(&cell, &Uniform::new()).unwrap();
+            assert!((m.mass() - 3.0).abs() < 1e-14);
+            let c = m.centroid().unwrap();
+            assert!((c - Point2::new(5.0 / 6.0, 5.0 / 6.0)).norm() < 1e-14);
+            let g = Gaussian::isotropic(Point2::new(1.5, 0.2), 0.4).unwrap();
+            let generic = FnDensity::new(|q: &Point2<f64>| g.value(q));
+            let a = moments(&cell, &g).unwrap();
+            let b = moments_with_tolerance(&cell, &generic, 1e-12).unwrap();
+            assert!((a.mass() - b.mass()).abs() < 1e-10 * b.mass());
+            assert!((a.first_moment() - b.first_moment()).norm() < 1e-10 * b.mass());
+        }
+        let empty = Cell::empty(CellKind::Guaranteed, Point2::origin());
+        assert_eq!(moments(&empty, &Uniform::new()).unwrap(), Moments::zero());
+    }
 }

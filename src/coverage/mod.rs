@@ -41,6 +41,10 @@
 //! The hot paths (uniform, Gaussian, grid) allocate nothing; the generic cubature reuses a
 //! per-thread buffer.
 
+// `!(x > 0.0)` deliberately counts NaN as not positive; small fixed-size arrays of moment
+// components are updated in parallel by index.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 mod bound;
 mod cost;
 mod cubature;

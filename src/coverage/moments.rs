@@ -48,9 +48,13 @@ impl Moments {
     /// Fails with [`Error::NonFinite`] or [`Error::Negative`] for a non-finite input or a
     /// negative mass or central moment. With zero mass the result is [`Moments::zero`].
     pub fn from_central(mass: f64, centroid: Point2<f64>, central_second: f64) -> Result<Self> {
-        ensure_non_negative("mass", mass)?;
-        ensure_finite_point("centroid", &centroid)?;
-        ensure_non_negative("central second moment", central_second)?;
+        // The checks build their message only on failure: this runs once per triangle.
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(mass) && ok(central_second) && centroid.x.is_finite() && centroid.y.is_finite()) {
+            ensure_non_negative("mass", mass)?;
+            ensure_finite_point("centroid", &centroid)?;
+            ensure_non_negative("central second moment", central_second)?;
+        }
         if mass == 0.0 {
             return Ok(Self::zero());
         }
@@ -166,6 +170,16 @@ impl Sum for Moments {
     fn sum<I: Iterator<Item = Moments>>(iter: I) -> Moments {
         iter.fold(Moments::zero(), Add::add)
     }
+}
+
+/// Moments from sums [∫φ, ∫φ·dx, ∫φ·dy, ∫φ·|d|²] with d = q − `origin`.
+pub(crate) fn from_local_sums(origin: Point2<f64>, sums: [f64; 4]) -> Result<Moments> {
+    let [m, fx, fy, s] = sums;
+    if !(m > 0.0) {
+        return Ok(Moments::zero());
+    }
+    let d = Vector2::new(fx, fy) / m;
+    Moments::from_central(m, origin + d, (s - m * d.norm_squared()).max(0.0))
 }
 
 /// Signed accumulation of triangle moments about a fixed reference point o, so that a fan
