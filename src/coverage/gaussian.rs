@@ -6,7 +6,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 use super::density::{Density, Triangle};
 use super::moments::Moments;
-use super::quadrature::{self, KRONROD_NODES, KRONROD_WEIGHTS};
+use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS};
 use crate::error::{
     Error, Result, ensure_finite, ensure_finite_point, ensure_non_negative, ensure_positive,
 };
@@ -24,7 +24,7 @@ use crate::error::{
 /// $y^2e^{-y^2/2}$ have closed forms in erf/erfc (from `libm`, with erfc on the tails so that
 /// nothing cancels), and the remaining integral in x is adaptive Gauss–Kronrod (7/15 points)
 /// on all six moments at once, to the requested relative tolerance. Short inner intervals use
-/// the 15-point Kronrod rule instead of the closed forms, which would cancel there.
+/// the 7-point Gauss rule instead of the closed forms, which would cancel there.
 ///
 /// ```
 /// use coverage_control::coverage::{Density, Gaussian};
@@ -201,11 +201,13 @@ fn inner_moments(lo: f64, hi: f64, a: f64) -> (f64, f64, f64) {
     let reach = 1.0_f64.max(lo.abs()).max(hi.abs());
     if d * reach <= 1.0 {
         // Short interval (in units of the local decay length): the closed forms would cancel,
-        // while the 15-point Kronrod rule is exact to rounding for this smooth integrand.
+        // while the 7-point Gauss rule (error ~ (d·reach/2)^14/14! < 1e-15) is exact to
+        // rounding for this smooth integrand.
         let (half, mid) = (0.5 * d, 0.5 * (lo + hi));
         let (mut h0, mut h1, mut h2) = (0.0, 0.0, 0.0);
-        for k in 0..8 {
-            let w = KRONROD_WEIGHTS[k] * half;
+        for g in 0..4 {
+            let k = 2 * g + 1;
+            let w = GAUSS_WEIGHTS[g] * half;
             let nodes: &[f64] = if k == 7 { &[0.0] } else { &[-1.0, 1.0] };
             for s in nodes {
                 let y = mid + s * KRONROD_NODES[k] * half;
