@@ -6,7 +6,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 use super::density::{Density, Triangle};
 use super::moments::Moments;
-use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS};
+use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES};
 use crate::error::{
     Error, Result, ensure_finite, ensure_finite_point, ensure_non_negative, ensure_positive,
 };
@@ -243,6 +243,7 @@ fn gauss_interval(lo: f64, hi: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::coverage::quadrature::KRONROD_WEIGHTS;
 
     #[test]
     fn inner_moments_agree_across_branches() {
