@@ -39,8 +39,17 @@ fn proposed_method_lowers_the_true_cost_and_settles() {
     let s = short_paper(250);
     let h = s.run_guaranteed().unwrap();
     let c = h.true_costs();
-    assert!(c[c.len() - 1] < 0.85 * c[0], "cost {} -> {}", c[0], c[c.len() - 1]);
-    assert!(tail_spread(&h, 50) < 0.01, "still moving: {}", tail_spread(&h, 50));
+    assert!(
+        c[c.len() - 1] < 0.85 * c[0],
+        "cost {} -> {}",
+        c[0],
+        c[c.len() - 1]
+    );
+    assert!(
+        tail_spread(&h, 50) < 0.01,
+        "still moving: {}",
+        tail_spread(&h, 50)
+    );
     assert!(h.settling_step(0.01).unwrap() < 200);
     // Robots stay in the region all along.
     let region = s.region().unwrap();
@@ -70,11 +79,26 @@ fn uncertainty_stays_bounded_with_landmarks_and_grows_without() {
     // With landmarks: bounded, and no longer growing in the second half.
     let max = with.iter().cloned().fold(0.0, f64::max);
     assert!(max < 0.5, "max {max}");
-    assert!(with[end] < 1.2 * with[mid], "{} vs {}", with[end], with[mid]);
+    assert!(
+        with[end] < 1.2 * with[mid],
+        "{} vs {}",
+        with[end],
+        with[mid]
+    );
     // Odometry only: never shrinks, and ends well past the landmark case.
     assert!(without.windows(2).all(|w| w[1] >= w[0] - 1e-12));
-    assert!(without[end] > 1.5 * with[end], "{} vs {}", without[end], with[end]);
-    assert!(without[end] > 1.5 * without[0], "{} vs {}", without[end], without[0]);
+    assert!(
+        without[end] > 1.5 * with[end],
+        "{} vs {}",
+        without[end],
+        with[end]
+    );
+    assert!(
+        without[end] > 1.5 * without[0],
+        "{} vs {}",
+        without[end],
+        without[0]
+    );
 }
 
 #[test]
@@ -118,7 +142,11 @@ fn empty_guaranteed_cell_gets_a_finite_command_away_from_the_crowd() {
     let mut planner = s.guaranteed_planner().unwrap();
     let out = planner.step(&idle_input(&planner, s.dt)).unwrap();
     for (r, c) in out.reports.iter().zip(&out.commands) {
-        assert!(r.cell.is_empty(), "disks of radius {} overlap", r.disk.radius());
+        assert!(
+            r.cell.is_empty(),
+            "disks of radius {} overlap",
+            r.disk.radius()
+        );
         assert!(r.centroid.is_none());
         assert!(c.linear.is_finite() && c.angular.is_finite() && c.velocity.norm() > 0.0);
         assert!(r.outer_cell.as_ref().unwrap().contains(&r.target));
@@ -149,7 +177,11 @@ fn robots_join_and_leave_between_steps() {
     assert_eq!(out.commands.len(), 8);
     assert!(out.reports.iter().any(|r| r.id == 42));
     assert!(planner.remove_robot(3).is_err());
-    assert!(planner.add_robot(42, Vector3::zeros(), Matrix3::zeros()).is_err());
+    assert!(
+        planner
+            .add_robot(42, Vector3::zeros(), Matrix3::zeros())
+            .is_err()
+    );
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! A world to run planners in: ground truth, noisy motion and sensing, and a record of each
 //! run. Only needed for experiments and tests; real robots drive a
-//! [`Planner`](crate::planner::Planner) with their own data.
+//! [`Planner`] with their own data.
 //!
 //! [`run`] feeds any planner through the [`Planner`] trait alone: each step the world senses,
 //! the planner plans from odometry and observations, the world records the truth (the true
