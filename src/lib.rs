@@ -1,29 +1,83 @@
 //! # coverage-control
 //!
-//! Multi-robot coverage control under localization uncertainty.
+//! Multi-robot coverage control under localization uncertainty: the method of Zhang et al.,
+//! *Coverage Control for Multi-Robot System Under Localization Uncertainty*, with the Lloyd
+//! baseline of Cortés et al. (2004) behind the same interface.
 //!
-//! Each robot estimates its pose with EKF-SLAM; its position uncertainty becomes a disk; the
-//! region is split into guaranteed (gV) and dual-guaranteed (dgV) Voronoi cells bounded by
-//! hyperbola arcs; each robot steers toward the centroid of its gV cell by momentum gradient
-//! descent, with a bound (Proposition 1) on how far that centroid can be from the centroid of
-//! the unknown true Voronoi cell.
+//! ## The problem
 //!
-//! The layers, from the bottom up:
+//! Robots at positions $p_1, \dots, p_n$ in a convex region $\mathcal S$ should minimise the
+//! coverage cost
+//! $$\mathcal H(P, W) = \sum_i \int_{W_i} \|q - p_i\|^2 \varphi(q)\,dq,$$
+//! where $\varphi \ge 0$ weighs where coverage matters and $W_i$ is robot $i$'s share. With
+//! exact positions the best shares are the Voronoi cells $V_i$ and each robot should sit at
+//! its cell's centroid (Lloyd's method). Here a robot only has a belief
+//! $p_i \sim \mathcal N(\mu_i, \Sigma_i)$ from its own EKF-SLAM.
 //!
-//! - [`geometry`]: the convex region and the V, gV and dgV cells;
-//! - [`coverage`]: densities, cell moments, centroids, coverage cost, Proposition 1;
-//! - [`estimation`]: motion and sensor models, EKF-SLAM, uncertainty disks;
-//! - [`control`]: momentum descent and unicycle tracking;
-//! - [`planner`]: the `Planner` trait that a user drives one control period at a time.
+//! ## The method, layer by layer
+//!
+//! 1. [`estimation`]: each robot runs [`EkfSlam`] on odometry and range-bearing landmark
+//!    measurements; its belief gives an uncertainty disk $D_i = (\mu_i, r_i)$ with
+//!    $r_i = \sqrt{\chi^2_2(p)\,\lambda_{\max}(\Sigma_i)}$, holding the true position with
+//!    probability at least $p$.
+//! 2. [`geometry`]: from the disks, the guaranteed cell
+//!    $gV_i = \{q : \max_{x \in D_i}\|q - x\| \le \min_{y \in D_j}\|q - y\|\ \forall j\}$
+//!    (surely closest to $i$) and the dual-guaranteed cell $dgV_i$ (possibly closest), so that
+//!    $gV_i \subseteq V_i \subseteq dgV_i$ for any true positions in the disks. Their boundaries
+//!    are hyperbola branches, sampled conservatively to a chord tolerance.
+//! 3. [`coverage`]: moments of the cells under $\varphi$, the centroid $c_{gV_i}$, the expected
+//!    cost $\mathcal H(b) = \sum_i \int_{gV_i}\|q-\mu_i\|^2\varphi + \operatorname{tr}(\Sigma_i)\,m_{gV_i}$,
+//!    and Proposition 1:
+//!    $\|c_{V_i} - c_{gV_i}\| \le d_m(dgV_i)\,(1 - m_{gV_i}/m_{dgV_i})$, a computable bound on
+//!    how far the unknown true centroid can be.
+//! 4. [`control`]: [`MomentumDescent`](control::MomentumDescent) on the gradient
+//!    $2 m_{gV_i}(\mu_i - c_{gV_i})$, and a unicycle tracker producing $(v, \omega)$.
+//! 5. [`planner`]: the [`Planner`] trait composes all of it; [`GuaranteedCoverage`] is the
+//!    paper's method and [`Lloyd`] the baseline. You drive a planner one control period at a
+//!    time with your robots' own data.
+//! 6. [`sim`]: a seeded world with ground truth for experiments ([`sim::Scenario`] reads them
+//!    from TOML); never needed on real robots.
+//!
+//! Each layer is usable alone, and every fallible function returns [`Result`] with an
+//! [`Error`] that names what was wrong; no caller input makes the crate panic.
+//!
+//! ## Example: the cells of three uncertain robots
 //!
 //! ```
-//! use coverage_control::geometry::ConvexPolygon;
+//! use coverage_control::geometry::{ConvexPolygon, Disk, dual_guaranteed_cells, guaranteed_cells};
 //! use nalgebra::Point2;
 //!
 //! let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
-//! assert!(region.contains(&Point2::new(5.0, 5.0)));
+//! let disks = [
+//!     Disk::new(Point2::new(2.0, 2.0), 0.3)?,
+//!     Disk::new(Point2::new(7.0, 3.0), 0.5)?,
+//!     Disk::new(Point2::new(5.0, 8.0), 0.2)?,
+//! ];
+//! let gv = guaranteed_cells(&region, &disks, 1e-3)?;
+//! let dgv = dual_guaranteed_cells(&region, &disks, 1e-3)?;
+//! // Guaranteed cells leave a gap between them; dual-guaranteed cells overlap.
+//! let (inner, outer): (f64, f64) = (gv.iter().map(|c| c.area()).sum(), dgv.iter().map(|c| c.area()).sum());
+//! assert!(inner < region.area() && outer > region.area());
 //! # Ok::<(), coverage_control::Error>(())
 //! ```
+//!
+//! ## Example: a closed loop in the simulator
+//!
+//! ```
+//! use coverage_control::sim::Scenario;
+//!
+//! let scenario = Scenario { steps: 60, ..Scenario::paper() };
+//! let ours = scenario.run_guaranteed()?;
+//! let lloyd = scenario.run_lloyd()?;
+//! println!("final cost: proposed {:.2}, Lloyd {:.2}", ours.final_cost(), lloyd.final_cost());
+//! assert!(ours.final_cost() < ours.steps[0].true_cost);
+//! # Ok::<(), coverage_control::Error>(())
+//! ```
+//!
+//! ## Features
+//!
+//! - `scenario` (default): [`sim::Scenario`] files in TOML (serde + toml).
+//! - `parallel`: per-robot work of a planner step spread over threads (rayon).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -36,7 +90,14 @@ pub mod geometry;
 pub mod planner;
 pub mod sim;
 
+pub use control::{MomentumDescent, UnicycleTracker};
 pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};
 pub use estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 pub use geometry::{Cell, CellKind, ConvexPolygon, Disk, Partitioner};
+pub use planner::{GuaranteedCoverage, Lloyd, Planner, RobotInput, StepInput, StepOutput};
+
+// Compile and run the README's code sample with the doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
