@@ -116,7 +116,7 @@ impl GuaranteedCoverageOptions {
 /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
 /// let density = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())?;
 /// let motion = Unicycle::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.005)))?;
-/// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.001)), 4.0, 6.3)?;
+/// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.001)), 4.0, std::f64::consts::TAU)?;
 /// let mut planner = GuaranteedCoverage::new(
 ///     region, density, motion, sensor, GuaranteedCoverageOptions::default())?;
 /// planner.add_robot(0, Vector3::new(8.0, 8.0, 0.0), Matrix3::identity() * 1e-4)?;

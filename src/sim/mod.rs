@@ -42,7 +42,7 @@ use crate::planner::{Planner, RobotInput, StepInput};
 ///
 /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0))?;
 /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
-/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)?;
 /// let mut world = World::new(region.clone(), vec![Point2::new(2.0, 2.0)], motion.clone(), sensor.clone(), 1)?;
 /// let mut planner = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
 /// for (id, (x, y)) in [(0, (0.5, 0.5)), (1, (0.6, 3.0))] {

@@ -27,7 +27,7 @@ use crate::planner::{RobotCommand, RobotId};
 ///
 /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
 /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
-/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)?;
 /// let mut world = World::new(region, vec![Point2::new(6.0, 5.0)], motion, sensor, 42)?;
 /// world.add_robot(0, Vector3::new(5.0, 5.0, 0.0))?;
 /// assert_eq!(world.sense()[0].len(), 1);
