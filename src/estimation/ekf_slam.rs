@@ -335,7 +335,8 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     /// it was before the call.
     pub fn update(&mut self, observations: &[Observation]) -> Result<UpdateReport> {
         for (index, obs) in observations.iter().enumerate() {
-            obs.validate(index)?;
+            self.sensor
+                .validate_measurement(&obs.measurement(), index)?;
             if self.options.association == AssociationMode::KnownIds {
                 let id = obs.id.ok_or_else(|| Error::InvalidParameter {
                     name: format!("observation {index} id"),

@@ -15,7 +15,8 @@ use crate::error::{Error, Result, ensure_finite};
 /// positive, wrapped to $(-\pi, \pi]$ (a bearing outside that interval is accepted and treated
 /// modulo $2\pi$). `id` is the landmark's identity when the sensor knows it (used by
 /// [`AssociationMode::KnownIds`](super::AssociationMode::KnownIds), ignored by nearest-neighbour
-/// association).
+/// association). With an [`ObservationModel`] other than [`RangeBearing`] the two fields
+/// carry that model's two measurement components, in order.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
     /// Distance to the landmark, metres, $\ge 0$.
@@ -58,20 +59,6 @@ impl Observation {
     pub fn measurement(&self) -> Vector2<f64> {
         Vector2::new(self.range, self.bearing)
     }
-
-    /// Checks that range and bearing are finite and the range is not negative; `index` names
-    /// the observation in errors.
-    pub(crate) fn validate(&self, index: usize) -> Result<()> {
-        ensure_finite(format!("observation {index} range"), self.range)?;
-        ensure_finite(format!("observation {index} bearing"), self.bearing)?;
-        if self.range < 0.0 {
-            return Err(Error::Negative {
-                what: format!("observation {index} range"),
-                value: self.range,
-            });
-        }
-        Ok(())
-    }
 }
 
 /// A sensor that measures a 2-D vector $z = h(x, l)$ of a point landmark $l$ from a pose
@@ -107,6 +94,17 @@ pub trait ObservationModel {
     /// components wrap them.
     fn residual(&self, z: &Vector2<f64>, predicted: &Vector2<f64>) -> Vector2<f64> {
         z - predicted
+    }
+
+    /// Checks measurement `z` (observation `index` of a batch) before the filter uses it.
+    /// The default accepts any finite vector.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite component (and whatever a model adds).
+    fn validate_measurement(&self, z: &Vector2<f64>, index: usize) -> Result<()> {
+        ensure_finite(format!("observation {index} component 0"), z.x)?;
+        ensure_finite(format!("observation {index} component 1"), z.y)?;
+        Ok(())
     }
 
     /// Whether the sensor can see `landmark` from `pose`. The default sees everything.
@@ -194,8 +192,9 @@ impl RangeBearing {
         self.noise
     }
 
-    /// A noisy measurement $h(x, l) + n$, $n \sim \mathcal N(0, R)$, bearing wrapped: what a
-    /// simulator reports for a landmark in view.
+    /// A noisy measurement $h(x, l) + n$, $n \sim \mathcal N(0, R)$, bearing wrapped, range
+    /// clamped at 0 (a landmark closer than the range noise can otherwise draw a negative
+    /// range, which no sensor reports): what a simulator reports for a landmark in view.
     pub fn sample<R: Rng + ?Sized>(
         &self,
         pose: &Vector3<f64>,
@@ -203,7 +202,7 @@ impl RangeBearing {
         rng: &mut R,
     ) -> Vector2<f64> {
         let z = self.observe(pose, landmark) + sample_with_sqrt(&self.noise_sqrt, rng);
-        Vector2::new(z.x, wrap_angle(z.y))
+        Vector2::new(z.x.max(0.0), wrap_angle(z.y))
     }
 }
 
@@ -248,6 +247,19 @@ impl ObservationModel for RangeBearing {
 
     fn residual(&self, z: &Vector2<f64>, predicted: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(z.x - predicted.x, wrap_angle(z.y - predicted.y))
+    }
+
+    /// Range and bearing must be finite and the range not negative.
+    fn validate_measurement(&self, z: &Vector2<f64>, index: usize) -> Result<()> {
+        ensure_finite(format!("observation {index} range"), z.x)?;
+        ensure_finite(format!("observation {index} bearing"), z.y)?;
+        if z.x < 0.0 {
+            return Err(Error::Negative {
+                what: format!("observation {index} range"),
+                value: z.x,
+            });
+        }
+        Ok(())
     }
 
     fn in_view(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> bool {
@@ -330,7 +342,12 @@ mod tests {
         assert!(RangeBearing::new(Matrix2::identity(), 0.0, 1.0).is_err());
         assert!(RangeBearing::new(Matrix2::identity(), 1.0, 7.0).is_err());
         assert!(RangeBearing::new(Matrix2::identity(), f64::INFINITY, 1.0).is_ok());
-        assert!(Observation::anonymous(f64::NAN, 0.0).validate(0).is_err());
-        assert!(Observation::anonymous(-1.0, 0.0).validate(0).is_err());
+        assert!(s.validate_measurement(&V2::new(f64::NAN, 0.0), 0).is_err());
+        assert!(
+            s.validate_measurement(&V2::new(1.0, f64::INFINITY), 0)
+                .is_err()
+        );
+        assert!(s.validate_measurement(&V2::new(-1.0, 0.0), 0).is_err());
+        assert!(s.validate_measurement(&V2::new(0.0, 4.0), 0).is_ok());
     }
 }
