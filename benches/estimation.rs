@@ -2,9 +2,7 @@
 
 use std::hint::black_box;
 
-use coverage_control::estimation::{
-    EkfSlam, Observation, ObservationModel, RangeBearing, SlamOptions, Unicycle,
-};
+use coverage_control::estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 use rand::rngs::StdRng;
@@ -125,9 +123,8 @@ fn step(c: &mut Criterion, name: &str, map_size: usize, in_view: usize) {
     ] {
         let mut rng = StdRng::seed_from_u64(2);
         let map = landmarks(map_size, &mut rng);
-        let slam = mapped_filter(&map, SlamOptions::default(), &mut rng);
-        // Rebuild with the association under test (same map, same covariance).
-        let slam = with_options(&slam, &map, options, &mut rng);
+        // Nearest-neighbour association maps in its own mode, from ids it ignores.
+        let slam = mapped_filter(&map, options, &mut rng);
         let u = Vector2::new(0.5, 0.1);
         let mut predicted = slam.clone();
         predicted.predict(&u, DT).unwrap();
@@ -146,23 +143,6 @@ fn step(c: &mut Criterion, name: &str, map_size: usize, in_view: usize) {
         });
     }
     group.finish();
-}
-
-/// The same mapping run as [`mapped_filter`] under other options (nearest-neighbour
-/// association cannot build the map from ids, so it maps in its own mode from the same
-/// measurements).
-fn with_options(
-    known: &EkfSlam,
-    map: &[Point2<f64>],
-    options: SlamOptions,
-    rng: &mut StdRng,
-) -> EkfSlam {
-    if options == SlamOptions::default() {
-        return known.clone();
-    }
-    let slam = mapped_filter(map, options, rng);
-    assert!(slam.sensor().in_view(&slam.pose(), &map[0]));
-    slam
 }
 
 fn scenarios(c: &mut Criterion) {

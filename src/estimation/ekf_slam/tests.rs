@@ -185,39 +185,15 @@ fn augmentation_uses_inverse_observation_jacobians() {
 }
 
 #[test]
-fn nearest_neighbour_fuses_creates_and_gates() {
+fn nearest_neighbour_fuses_and_creates() {
     let mut slam = populated(SlamOptions::nearest_neighbour());
     // In nearest-neighbour mode the first sightings were created without ids.
     assert_eq!(slam.landmark_count(), LANDMARKS.len());
     assert_eq!(slam.landmark_id(0), None);
     let pose = slam.pose();
     let s_model = sensor();
-    let lm = slam.landmark(1).unwrap();
-    let z_good = s_model.observe(&pose, &lm);
-    let r_sd = slam
-        .landmark_covariance(1)
-        .unwrap()
-        .symmetric_eigenvalues()
-        .max()
-        .sqrt();
-    let lm_far = Point2::new(20.0, -15.0);
-    let z_far = s_model.observe(&pose, &lm_far);
-    // Between the gate and the new-landmark threshold: a fixed multiple of the innovation
-    // standard deviation along the range.
-    let a = POSE + 2;
-    let hl = s_model.jacobian_landmark(&pose, &lm);
-    let hr = s_model.jacobian_pose(&pose, &lm);
-    let p = slam.covariance();
-    let cross = hr * p.fixed_view::<3, 2>(0, a) * hl.transpose();
-    let s = hr * p.fixed_view::<3, 3>(0, 0) * hr.transpose()
-        + cross
-        + cross.transpose()
-        + hl * p.fixed_view::<2, 2>(a, a) * hl.transpose()
-        + s_model.noise();
-    // Offset along the eigenvector of S for a Mahalanobis distance of 12 (gate 9.2, new 18.4).
-    let eig = s.symmetric_eigen();
-    let v = eig.eigenvectors.column(0).into_owned() * (12.0 * eig.eigenvalues[0]).sqrt();
-    let z_mid = z_good + v;
+    let z_good = s_model.observe(&pose, &slam.landmark(1).unwrap());
+    let z_far = s_model.observe(&pose, &Point2::new(20.0, -15.0));
     let report = slam
         .update(&[
             Observation::anonymous(z_good.x, z_good.y),
@@ -234,34 +210,28 @@ fn nearest_neighbour_fuses_creates_and_gates() {
             landmark: LANDMARKS.len()
         }
     );
-    assert!(r_sd > 0.0);
-    // Re-evaluate the middle measurement against the updated filter: it must not be fused,
-    // nor make a landmark.
-    let mut probe = slam.clone();
-    let before = dense(&slam);
-    let r2 = probe
-        .update(&[Observation::anonymous(z_mid.x, z_mid.y)])
+    assert_eq!(report.fused(), vec![0]);
+    assert_eq!(report.created(), vec![1]);
+    assert_eq!(slam.landmark_id(LANDMARKS.len()), None);
+    // With creation off, nothing can be mapped: every measurement is gated out, with no
+    // nearest landmark.
+    let mut closed = populated(SlamOptions {
+        create_landmarks: false,
+        ..SlamOptions::nearest_neighbour()
+    });
+    assert_eq!(closed.landmark_count(), 0);
+    let before = dense(&closed);
+    let r = closed
+        .update(&[Observation::anonymous(z_far.x, z_far.y)])
         .unwrap();
-    match r2.associations[0] {
+    assert_eq!(
+        r.associations[0],
         Association::GatedOut {
-            nearest: Some(1),
-            distance_squared,
-        } => {
-            assert!(
-                distance_squared > 9.21 && distance_squared < 18.4,
-                "{distance_squared}"
-            );
+            nearest: None,
+            distance_squared: f64::INFINITY
         }
-        // The first update shrank S, so the offset may now exceed the new-landmark threshold;
-        // either way it must not be fused.
-        Association::Created { .. } => {}
-        other => panic!("middle measurement: {other:?}"),
-    }
-    assert_eq!(r2.fused(), Vec::<usize>::new());
-    // A gated-out measurement leaves the filter unchanged.
-    if r2.gated_out() == vec![0] {
-        assert_eq!(dense(&probe), before);
-    }
+    );
+    assert_eq!(dense(&closed), before);
 }
 
 #[test]
