@@ -81,6 +81,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod angle;
 mod error;
 
 pub mod control;
@@ -90,6 +91,7 @@ pub mod geometry;
 pub mod planner;
 pub mod sim;
 
+pub use angle::wrap_angle;
 pub use control::{MomentumDescent, UnicycleTracker};
 pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};

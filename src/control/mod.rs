@@ -9,4 +9,4 @@ mod momentum;
 mod unicycle_tracker;
 
 pub use momentum::{MomentumDescent, MomentumGains};
-pub use unicycle_tracker::{TrackerLimits, UnicycleTracker, wrap_angle};
+pub use unicycle_tracker::{TrackerLimits, UnicycleTracker};

@@ -2,6 +2,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::angle::wrap_angle;
 use crate::error::{Result, ensure_finite, ensure_positive};
 
 /// Limits and gain of [`UnicycleTracker`].
@@ -92,28 +93,10 @@ impl UnicycleTracker {
     }
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(angle: f64) -> f64 {
-    let pi = std::f64::consts::PI;
-    let mut a = angle.rem_euclid(2.0 * pi);
-    if a > pi {
-        a -= 2.0 * pi;
-    }
-    a
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::PI;
-
-    #[test]
-    fn wraps_into_half_open_interval() {
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
-        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
-    }
 
     #[test]
     fn turns_toward_target_and_respects_limits() {

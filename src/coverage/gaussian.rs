@@ -136,6 +136,9 @@ pub(crate) struct WhitenedMoments {
     pub(crate) central: Matrix2<f64>,
 }
 
+/// Relative x-extent under which a piece of a triangle is integrated without adaptivity.
+const SLIVER: f64 = 1e-9;
+
 /// `None` for a degenerate triangle or one whose mass underflows to zero.
 pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<WhitenedMoments>> {
     let mut p = *z;
@@ -165,7 +168,13 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
                 e * h2,
             ])
         };
-        let r = quadrature::integrate(strip, x0, x1, rel_tol, scales)?;
+        // A sliver piece (a vertex almost above another) spans too few representable x for
+        // an error estimate, and holds a negligible share of the triangle.
+        let r = if x1 - x0 <= SLIVER * (p2.x - p0.x) {
+            quadrature::integrate_once(strip, x0, x1)?
+        } else {
+            quadrature::integrate(strip, x0, x1, rel_tol, scales)?
+        };
         for (t, v) in total.iter_mut().zip(r) {
             *t += v;
         }

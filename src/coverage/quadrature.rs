@@ -103,6 +103,19 @@ where
     })
 }
 
+/// ∫ₐᵇ f by one 15-point Kronrod rule, without an accuracy check: for pieces so thin that
+/// their nodes are only a few rounding steps apart, where no error estimate is meaningful and
+/// the contribution is negligible anyway.
+pub(crate) fn integrate_once<const N: usize, F>(mut f: F, a: f64, b: f64) -> Result<[f64; N]>
+where
+    F: FnMut(f64) -> Result<[f64; N]>,
+{
+    if b <= a {
+        return Ok([0.0; N]);
+    }
+    Ok(apply_rule(&mut f, a, b)?.value)
+}
+
 /// ∫ₐᵇ f for a vector-valued `f`, by global adaptive bisection.
 ///
 /// Stops when, for every component c, the summed error estimate |Kronrod − Gauss| is at most

@@ -5,7 +5,6 @@ use std::collections::HashMap;
 use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, Matrix2, Matrix2x3, Matrix3};
 use nalgebra::{Point2, Vector2, Vector3};
 
-use super::angle::wrap_angle;
 use super::association::{Association, AssociationMode, UpdateReport};
 use super::checks::{positive_semidefinite2, positive_semidefinite3};
 use super::disk::uncertainty_radius;
@@ -14,6 +13,7 @@ use super::nees::pose_nees;
 use super::observation::{Observation, ObservationModel};
 use super::options::SlamOptions;
 use super::{RangeBearing, Unicycle};
+use crate::angle::wrap_angle;
 use crate::error::{Error, Result, ensure_finite, ensure_finite_point, ensure_positive};
 
 /// Size of the robot block of the state.
@@ -335,7 +335,8 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     /// it was before the call.
     pub fn update(&mut self, observations: &[Observation]) -> Result<UpdateReport> {
         for (index, obs) in observations.iter().enumerate() {
-            obs.validate(index)?;
+            self.sensor
+                .validate_measurement(&obs.measurement(), index)?;
             if self.options.association == AssociationMode::KnownIds {
                 let id = obs.id.ok_or_else(|| Error::InvalidParameter {
                     name: format!("observation {index} id"),

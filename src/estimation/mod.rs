@@ -15,7 +15,6 @@
 //! Conventions: SI units, angles in radians wrapped to $(-\pi, \pi]$ by [`wrap_angle`], a pose
 //! is `Vector3` $(x, y, \theta)$. This layer knows nothing of cells or densities.
 
-mod angle;
 mod association;
 mod checks;
 mod disk;
@@ -28,7 +27,7 @@ mod options;
 #[cfg(test)]
 mod test_support;
 
-pub use angle::wrap_angle;
+pub use crate::angle::wrap_angle;
 pub use association::{Association, AssociationMode, UpdateReport};
 pub use disk::{chi_squared_2_quantile, uncertainty_radius};
 pub use ekf_slam::EkfSlam;

@@ -3,9 +3,9 @@
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 use rand::Rng;
 
-use super::angle::wrap_angle;
 use super::checks::positive_semidefinite2;
 use super::noise::{sample_with_sqrt, sqrt_psd2};
+use crate::angle::wrap_angle;
 use crate::error::Result;
 
 /// A discrete-time motion model for a planar pose $x = (x, y, \theta)$ driven by a

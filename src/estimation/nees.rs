@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
 
-use super::angle::wrap_angle;
+use crate::angle::wrap_angle;
 use crate::error::{Error, Result};
 
 /// The pose error $\hat x - x$ with the heading difference wrapped to $(-\pi, \pi]$.

@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 
-use super::angle::wrap_angle;
+use crate::angle::wrap_angle;
 
 /// Central-difference Jacobian of `f` at `x` (`N` inputs, `M` outputs), with `diff` giving
 /// the output difference (to wrap angles).

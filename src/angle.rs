@@ -4,11 +4,12 @@ use std::f64::consts::{PI, TAU};
 
 /// Wraps an angle in radians to $(-\pi, \pi]$.
 ///
-/// Headings and bearings throughout [`estimation`](crate::estimation) use this convention.
+/// Headings, bearings and heading errors throughout the crate use this convention. Also
+/// re-exported as `estimation::wrap_angle`.
 /// A non-finite input gives a non-finite output.
 ///
 /// ```
-/// use coverage_control::estimation::wrap_angle;
+/// use coverage_control::wrap_angle;
 /// use std::f64::consts::PI;
 ///
 /// assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
