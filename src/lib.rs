@@ -30,7 +30,7 @@
 //!    and Proposition 1:
 //!    $\|c_{V_i} - c_{gV_i}\| \le d_m(dgV_i)\,(1 - m_{gV_i}/m_{dgV_i})$, a computable bound on
 //!    how far the unknown true centroid can be.
-//! 4. [`control`]: [`MomentumDescent`](control::MomentumDescent) on the gradient
+//! 4. [`control`]: [`MomentumDescent`] on the gradient
 //!    $2 m_{gV_i}(\mu_i - c_{gV_i})$, and a unicycle tracker producing $(v, \omega)$.
 //! 5. [`planner`]: the [`Planner`] trait composes all of it; [`GuaranteedCoverage`] is the
 //!    paper's method and [`Lloyd`] the baseline. You drive a planner one control period at a

@@ -1,6 +1,20 @@
 //! Plane geometry of coverage: the convex region, and the Voronoi, guaranteed Voronoi (gV) and
 //! dual-guaranteed Voronoi (dgV) cells of a team of robots (paper §II).
 //!
+//! For robots with uncertainty disks $D_k = (c_k, r_k)$ in a convex region $\mathcal S$:
+//!
+//! - the Voronoi cell (eq. 1) $V_i = \{q \in \mathcal S : \|q - p_i\| \le \|q - p_j\|\ \forall j\}$;
+//! - the guaranteed cell (eq. 2) $gV_i = \{q : \|q - c_j\| - \|q - c_i\| \ge r_i + r_j\ \forall j\}$,
+//!   the points closer to robot $i$ wherever the robots are in their disks;
+//! - the dual-guaranteed cell (eq. 3) $dgV_i = \{q : \|q - c_i\| - \|q - c_j\| \le r_i + r_j\ \forall j\}$,
+//!   the points that may be closer to robot $i$.
+//!
+//! For any true positions $p_k \in D_k$: $gV_i \subseteq V_i(p) \subseteq dgV_i$. All three
+//! come from one polar lower-envelope routine with exact breakpoints, the hyperbolic arcs
+//! sampled so that the computed gV lies inside the exact one and the computed dgV contains
+//! the exact one (see [`Partitioner`]). Robots that cannot affect a cell are pruned exactly
+//! with a nearest-first R-tree search.
+//!
 //! This layer knows nothing of densities or filters.
 
 mod cell;

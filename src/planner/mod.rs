@@ -1,6 +1,8 @@
 //! The [`Planner`] trait, which composes estimation, geometry, coverage and control into one
-//! step per control period, and its two implementations: [`GuaranteedCoverage`] (the paper)
-//! and [`Lloyd`] (the Cortés et al. 2004 baseline).
+//! step per control period, and its two implementations: [`GuaranteedCoverage`] (the paper's
+//! two-layer method, §IV: EKF-SLAM inside, momentum descent on the guaranteed-cell objective
+//! of eqs. (8), (16)–(18) outside) and [`Lloyd`] (the Cortés et al. 2004 baseline the paper
+//! compares against in §V, Fig. 2).
 //!
 //! A user drives a planner with the robots' own data only — odometry, range-bearing
 //! observations and the period length — and gets back a command and a report per robot. No

@@ -1,5 +1,5 @@
-//! A world to run planners in: ground truth, noisy motion and sensing, and a record of each
-//! run. Only needed for experiments and tests; real robots drive a
+//! A world to run planners in (the paper's §V simulations): ground truth, noisy motion and
+//! sensing, and a record of each run. Only needed for experiments and tests; real robots drive a
 //! [`Planner`] with their own data.
 //!
 //! [`run`] feeds any planner through the [`Planner`] trait alone: each step the world senses,
