@@ -594,6 +594,16 @@ impl Scenario {
         Ok(())
     }
 
+    /// What every planner is built from: region, density, motion and sensor models.
+    fn planner_parts(&self) -> Result<(ConvexPolygon, BoxedDensity, Unicycle, RangeBearing)> {
+        Ok((
+            self.region()?,
+            self.density()?,
+            self.motion()?,
+            self.sensor()?,
+        ))
+    }
+
     /// The paper's planner with this scenario's settings, team added.
     pub fn guaranteed_planner(&self) -> Result<GuaranteedCoverage<BoxedDensity>> {
         let p = &self.planner;
@@ -612,13 +622,8 @@ impl Scenario {
             slam: self.slam_options(),
             ..GuaranteedCoverageOptions::default()
         };
-        let mut planner = GuaranteedCoverage::new(
-            self.region()?,
-            self.density()?,
-            self.motion()?,
-            self.sensor()?,
-            options,
-        )?;
+        let (region, density, motion, sensor) = self.planner_parts()?;
+        let mut planner = GuaranteedCoverage::new(region, density, motion, sensor, options)?;
         self.add_team(&mut planner)?;
         Ok(planner)
     }
@@ -633,13 +638,8 @@ impl Scenario {
             slam: self.slam_options(),
             ..LloydOptions::default()
         };
-        let mut planner = Lloyd::new(
-            self.region()?,
-            self.density()?,
-            self.motion()?,
-            self.sensor()?,
-            options,
-        )?;
+        let (region, density, motion, sensor) = self.planner_parts()?;
+        let mut planner = Lloyd::new(region, density, motion, sensor, options)?;
         self.add_team(&mut planner)?;
         Ok(planner)
     }
