@@ -1,0 +1,71 @@
+//! An animation of one run: an SVG frame every K steps (cells, disks, true positions and
+//! estimates, landmarks) and the same frames as an animated GIF.
+//!
+//! `cargo run --release --example animate [-- FILE] [--every K] [--lloyd] [--out DIR]`
+//! (defaults: the paper's scenario, the proposed method, K = 10, `out/animation`).
+
+mod common;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Parser;
+use common::runs::{Method, run_method};
+use coverage_control::sim::Scenario;
+
+/// Draws a run as SVG frames and a GIF.
+#[derive(Parser)]
+struct Args {
+    /// A scenario file (default: the paper's scenario).
+    file: Option<PathBuf>,
+    /// Steps between frames.
+    #[arg(long, default_value_t = 10)]
+    every: usize,
+    /// Animate the Lloyd baseline instead of the proposed method.
+    #[arg(long)]
+    lloyd: bool,
+    /// Skip the GIF.
+    #[arg(long)]
+    no_gif: bool,
+    /// Milliseconds between GIF frames.
+    #[arg(long, default_value_t = 100)]
+    delay: u32,
+    /// Output folder.
+    #[arg(long, default_value = "out/animation")]
+    out: PathBuf,
+}
+
+fn main() -> common::AnyResult<()> {
+    let args = Args::parse();
+    let scenario = match &args.file {
+        Some(path) => common::load_scenario(path)?,
+        None => Scenario::paper(),
+    };
+    let method = if args.lloyd {
+        Method::Lloyd
+    } else {
+        Method::Proposed
+    };
+    let start = Instant::now();
+    let run = run_method(&scenario, method, args.every.max(1))?;
+    let files =
+        common::animation::write_animation(&args.out, &scenario, &run, !args.no_gif, args.delay)?;
+    println!(
+        "{} frames of {} ({}) in {} ({:.1} s)",
+        files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "svg"))
+            .count(),
+        scenario.name,
+        method.label(),
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    if let Some(gif) = files
+        .iter()
+        .find(|f| f.extension().is_some_and(|e| e == "gif"))
+    {
+        println!("animated GIF: {}", gif.display());
+    }
+    Ok(())
+}

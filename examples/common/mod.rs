@@ -1,0 +1,88 @@
+//! Code the examples share (and `tests/examples.rs` runs on small scenarios): running both
+//! methods, the figures, `summary.json`, the animation and the Monte Carlo study.
+//!
+//! Each example uses part of it, hence the `dead_code` allowance.
+#![allow(dead_code)]
+
+pub mod animation;
+pub mod monte_carlo;
+pub mod plots;
+pub mod record;
+pub mod runs;
+
+use std::path::{Path, PathBuf};
+
+use coverage_control::sim::Scenario;
+
+use runs::{Method, MethodRun, Summary};
+
+/// The examples' error type: library errors, I/O, plotting, JSON, CSV.
+pub type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// How many steps apart the paths figure draws its intermediate ellipses: about eight
+/// along a run.
+pub fn ellipse_every(steps: usize) -> usize {
+    (steps / 8).max(1)
+}
+
+/// Reads a scenario file; the error names the file and, from the library, the field.
+pub fn load_scenario(path: &Path) -> AnyResult<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Scenario::from_toml_str(&text).map_err(|e| format!("{}: {e}", path.display()).into())
+}
+
+/// What [`run_and_report`] wrote.
+#[derive(Debug)]
+pub struct Report {
+    /// The summary (also in `summary.json`).
+    pub summary: Summary,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+/// The paper example's work for any scenario: runs both methods under the same seed and writes
+/// into `dir` the cost comparison (Fig. 2), the density and cost curve (Fig. 3), the paths of
+/// each method (Fig. 4) and `summary.json`.
+pub fn run_and_report(scenario: &Scenario, dir: &Path) -> AnyResult<Report> {
+    std::fs::create_dir_all(dir)?;
+    let runs = runs::run_both(scenario, ellipse_every(scenario.steps))?;
+    write_report(scenario, &runs, dir)
+}
+
+/// The figures and summary of finished runs (see [`run_and_report`]).
+pub fn write_report(scenario: &Scenario, runs: &[MethodRun], dir: &Path) -> AnyResult<Report> {
+    let mut files = Vec::new();
+    let fig2 = dir.join("cost_comparison.svg");
+    plots::cost_comparison(
+        &fig2,
+        &format!("{}: true coverage cost per iteration", scenario.name),
+        runs,
+    )?;
+    files.push(fig2);
+    if let Some(ours) = runs.iter().find(|r| r.method == Method::Proposed) {
+        let fig3 = dir.join("density_cost.svg");
+        plots::density_and_cost(&fig3, scenario, ours)?;
+        files.push(fig3);
+    }
+    for run in runs {
+        let fig4 = dir.join(format!("paths_{}.svg", run.method.key()));
+        plots::paths(&fig4, scenario, run)?;
+        files.push(fig4);
+    }
+    let summary = Summary::new(scenario, runs);
+    let json = dir.join("summary.json");
+    let file = std::fs::File::create(&json)?;
+    serde_json::to_writer_pretty(std::io::BufWriter::new(file), &summary)?;
+    files.push(json);
+    Ok(Report { summary, files })
+}
+
+/// Prints the table and where the files went.
+pub fn print_report(report: &Report, dir: &Path, seconds: f64) {
+    println!("{}", report.summary.table());
+    println!("wrote into {} ({seconds:.1} s):", dir.display());
+    for f in &report.files {
+        println!("  {}", f.display());
+    }
+}

@@ -1,0 +1,93 @@
+//! A planner wrapper that keeps what `History` does not: each robot's filter-based
+//! uncertainty radius at every step, and full reports (cells, covariances) every few steps.
+
+use coverage_control::Result;
+use coverage_control::estimation::uncertainty_radius;
+use coverage_control::planner::{Planner, RobotId, RobotReport, StepInput, StepOutput};
+use nalgebra::{Matrix3, Vector3};
+
+/// The planner's reports at one step.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Index of the step (0-based, as in `History::steps`).
+    pub step: usize,
+    /// One report per robot, in team order.
+    pub reports: Vec<RobotReport>,
+}
+
+/// Forwards every call to `inner` and records along the way.
+///
+/// The radius is $\sqrt{\chi^2_2(p)\,\lambda_{\max}(P_{xy})}$ of the robot's own filter, for
+/// both methods: Lloyd partitions with zero-radius disks, but its robots localise exactly like
+/// the proposed method's, so this is the number to compare.
+#[derive(Debug)]
+pub struct Recorder<P> {
+    inner: P,
+    every: usize,
+    confidence: f64,
+    step: usize,
+    /// Per step, per robot: the filter's uncertainty radius at `confidence`.
+    pub radii: Vec<Vec<f64>>,
+    /// Reports at steps 0, `every`, 2·`every`, …
+    pub snapshots: Vec<Snapshot>,
+}
+
+impl<P: Planner> Recorder<P> {
+    /// Records radii at `confidence` every step and reports every `every` steps (0: never).
+    pub fn new(inner: P, every: usize, confidence: f64) -> Self {
+        Self {
+            inner,
+            every,
+            confidence,
+            step: 0,
+            radii: Vec::new(),
+            snapshots: Vec::new(),
+        }
+    }
+}
+
+impl<P: Planner> Planner for Recorder<P> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn robot_ids(&self) -> Vec<RobotId> {
+        self.inner.robot_ids()
+    }
+
+    fn add_robot(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.inner.add_robot(id, pose, covariance)
+    }
+
+    fn remove_robot(&mut self, id: RobotId) -> Result<()> {
+        self.inner.remove_robot(id)
+    }
+
+    fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
+        let out = self.inner.step(input)?;
+        let radii = out
+            .reports
+            .iter()
+            .map(|r| {
+                uncertainty_radius(
+                    &r.pose_covariance.fixed_view::<2, 2>(0, 0).into_owned(),
+                    self.confidence,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        self.radii.push(radii);
+        if self.every > 0 && self.step.is_multiple_of(self.every) {
+            self.snapshots.push(Snapshot {
+                step: self.step,
+                reports: out.reports.clone(),
+            });
+        }
+        self.step += 1;
+        Ok(out)
+    }
+}

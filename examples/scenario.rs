@@ -1,0 +1,59 @@
+//! Runs a scenario file with both methods and writes the same figures and summary as the
+//! `paper` example.
+//!
+//! `cargo run --release --example scenario -- FILE [--out DIR]` (default `out/<file stem>`).
+//! A bad file prints the error, which names the field, and exits with status 1. Files shipped
+//! here: `examples/paper.toml`, `mixture.toml`, `large_team.toml`, `sparse_landmarks.toml`.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Runs a TOML scenario with the proposed method and with Lloyd.
+#[derive(clap::Parser)]
+struct Args {
+    /// The scenario file (TOML); absent fields keep the paper's values.
+    file: PathBuf,
+    /// Folder for the figures and summary.json (default `out/<file stem>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let args = <Args as clap::Parser>::parse();
+    let scenario = match common::load_scenario(&args.file) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let dir = args.out.unwrap_or_else(|| {
+        let stem = args.file.file_stem().map_or_else(
+            || scenario.name.clone(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        PathBuf::from("out").join(stem)
+    });
+    println!(
+        "scenario {:?} from {}: {} steps of {} s, seed {}",
+        scenario.name,
+        args.file.display(),
+        scenario.steps,
+        scenario.dt,
+        scenario.seed
+    );
+    let start = Instant::now();
+    match common::run_and_report(&scenario, &dir) {
+        Ok(report) => {
+            common::print_report(&report, &dir, start.elapsed().as_secs_f64());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
