@@ -39,7 +39,7 @@ fn main() -> common::AnyResult<()> {
         "{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}",
     )?);
     let start = Instant::now();
-    let study = common::monte_carlo::run_seeds(&scenario, scenario.seed, args.seeds, &progress)?;
+    let study = common::monte_carlo::run_seeds(&scenario, scenario.seed, args.seeds, &progress);
     progress.finish();
     let summary = study.write(&args.out, &scenario)?;
     println!(
@@ -51,8 +51,16 @@ fn main() -> common::AnyResult<()> {
         start.elapsed().as_secs_f64()
     );
     print!("{}", summary.table());
-    for f in ["seeds.csv", "cost_band.svg", "monte_carlo.json"] {
-        println!("wrote {}", args.out.join(f).display());
+    for f in [
+        "seeds.csv",
+        "cost_band.svg",
+        "monte_carlo.json",
+        "failures.csv",
+    ] {
+        let path = args.out.join(f);
+        if path.exists() {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
 }

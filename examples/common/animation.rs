@@ -38,14 +38,14 @@ fn frames(run: &MethodRun) -> Vec<Frame<'_>> {
         })
         .collect();
     // End on the last step if the snapshots missed it.
-    if let Some(last) = steps.len().checked_sub(1) {
-        if out.last().is_none_or(|f| f.step != last) {
-            out.push(Frame {
-                step: last,
-                true_poses: &steps[last].true_poses,
-                reports: &run.history.final_reports,
-            });
-        }
+    if let Some(last) = steps.len().checked_sub(1)
+        && out.last().is_none_or(|f| f.step != last)
+    {
+        out.push(Frame {
+            step: last,
+            true_poses: &steps[last].true_poses,
+            reports: &run.history.final_reports,
+        });
     }
     out
 }

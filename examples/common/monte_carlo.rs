@@ -31,23 +31,39 @@ pub struct SeedRow {
     pub disk_hit_rate: f64,
 }
 
+/// A run that stopped with an error (one row of `failures.csv`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Failure {
+    /// The scenario's seed for this run.
+    pub seed: u64,
+    /// `proposed` or `lloyd`.
+    pub method: &'static str,
+    /// The library's error message.
+    pub error: String,
+}
+
 /// Everything a Monte Carlo study produced.
 #[derive(Debug, Clone)]
 pub struct MonteCarlo {
-    /// One row per (seed, method), seeds in order, proposed first.
+    /// One row per (seed, method) of the seeds where both methods finished, seeds in order,
+    /// proposed first.
     pub rows: Vec<SeedRow>,
-    /// Per method, the true cost per step of every seed.
+    /// Per method, the true cost per step on each of those seeds.
     pub curves: Vec<(Method, Vec<Vec<f64>>)>,
+    /// The runs that failed; the study goes on without them.
+    pub failures: Vec<Failure>,
 }
 
 /// Runs `scenario` with seeds `first_seed .. first_seed + seeds`, both methods, spread over
-/// rayon's thread pool; `progress` counts finished runs (2 per seed).
+/// rayon's thread pool; `progress` counts finished runs (2 per seed). A run that fails is
+/// listed in [`MonteCarlo::failures`], and its seed is left out of the rows and curves of
+/// both methods.
 pub fn run_seeds(
     scenario: &Scenario,
     first_seed: u64,
     seeds: usize,
     progress: &ProgressBar,
-) -> coverage_control::Result<MonteCarlo> {
+) -> MonteCarlo {
     let jobs: Vec<(u64, Method)> = (0..seeds as u64)
         .flat_map(|k| Method::BOTH.map(|m| (first_seed + k, m)))
         .collect();
@@ -58,8 +74,13 @@ pub fn run_seeds(
                 seed,
                 ..scenario.clone()
             };
-            let run = run_method(&s, method, 0)?;
+            let run = run_method(&s, method, 0);
             progress.inc(1);
+            let run = run.map_err(|e| Failure {
+                seed,
+                method: method.key(),
+                error: e.to_string(),
+            })?;
             let h = &run.history;
             let row = SeedRow {
                 seed,
@@ -72,17 +93,33 @@ pub fn run_seeds(
             };
             Ok((method, row, h.true_costs()))
         })
-        .collect::<coverage_control::Result<Vec<_>>>()?;
+        .collect::<Vec<Result<_, Failure>>>();
     let mut curves: Vec<(Method, Vec<Vec<f64>>)> =
         Method::BOTH.iter().map(|&m| (m, Vec::new())).collect();
     let mut rows = Vec::with_capacity(results.len());
-    for (method, row, cost) in results {
+    let mut failures = Vec::new();
+    let mut finished = Vec::with_capacity(results.len());
+    for result in results {
+        match result {
+            Ok(done) => finished.push(done),
+            Err(f) => failures.push(f),
+        }
+    }
+    // Both methods are compared on the same seeds: a seed where either failed is left out.
+    for (method, row, cost) in finished {
+        if failures.iter().any(|f| f.seed == row.seed) {
+            continue;
+        }
         if let Some((_, c)) = curves.iter_mut().find(|(m, _)| *m == method) {
             c.push(cost);
         }
         rows.push(row);
     }
-    Ok(MonteCarlo { rows, curves })
+    MonteCarlo {
+        rows,
+        curves,
+        failures,
+    }
 }
 
 /// Averages over seeds for one method.
@@ -92,17 +129,21 @@ pub struct MethodStats {
     pub method: &'static str,
     /// Mean final cost.
     pub mean_final_cost: f64,
-    /// Mean settling step over the seeds that settled.
+    /// Mean settling step over the runs that settled.
     pub mean_settling_step: f64,
-    /// How many seeds settled.
+    /// How many runs settled.
     pub settled: usize,
+    /// How many runs finished.
+    pub runs: usize,
 }
 
 /// The study's headline numbers.
 #[derive(Debug, Clone, Serialize)]
 pub struct MonteCarloSummary {
-    /// Number of seeds.
+    /// Number of seeds where both methods finished (all other numbers use these).
     pub seeds: usize,
+    /// Runs that failed.
+    pub failures: Vec<Failure>,
     /// Per method.
     pub methods: Vec<MethodStats>,
     /// Fraction of seeds where the proposed method settles strictly earlier than Lloyd
@@ -131,6 +172,7 @@ impl MonteCarlo {
                     mean_final_cost: mean(self.rows_of(m).map(|r| r.final_cost)),
                     mean_settling_step: mean(settled.iter().copied()),
                     settled: settled.len(),
+                    runs: self.rows_of(m).count(),
                 }
             })
             .collect();
@@ -146,6 +188,7 @@ impl MonteCarlo {
         let never = |r: &SeedRow| r.settling_step.unwrap_or(usize::MAX);
         MonteCarloSummary {
             seeds: pairs.len(),
+            failures: self.failures.clone(),
             methods,
             proposed_settles_faster: pairs.iter().filter(|(p, l)| never(p) < never(l)).count()
                 as f64
@@ -158,7 +201,8 @@ impl MonteCarlo {
         }
     }
 
-    /// Writes `seeds.csv`, `cost_band.svg` and `monte_carlo.json` into `dir`.
+    /// Writes `seeds.csv`, `cost_band.svg`, `monte_carlo.json` and, if any run failed,
+    /// `failures.csv` into `dir`.
     pub fn write(&self, dir: &Path, scenario: &Scenario) -> AnyResult<MonteCarloSummary> {
         std::fs::create_dir_all(dir)?;
         let mut csv = csv::Writer::from_path(dir.join("seeds.csv"))?;
@@ -166,6 +210,13 @@ impl MonteCarlo {
             csv.serialize(row)?;
         }
         csv.flush()?;
+        if !self.failures.is_empty() {
+            let mut csv = csv::Writer::from_path(dir.join("failures.csv"))?;
+            for f in &self.failures {
+                csv.serialize(f)?;
+            }
+            csv.flush()?;
+        }
         let bands: Vec<_> = self
             .curves
             .iter()
@@ -194,7 +245,7 @@ impl MonteCarloSummary {
         for m in &self.methods {
             out += &format!(
                 "{:<10} {:>16.3} {:>20.1} {:>6}/{}\n",
-                m.method, m.mean_final_cost, m.mean_settling_step, m.settled, self.seeds
+                m.method, m.mean_final_cost, m.mean_settling_step, m.settled, m.runs
             );
         }
         out += &format!(
@@ -202,6 +253,9 @@ impl MonteCarloSummary {
             100.0 * self.proposed_settles_faster,
             100.0 * self.proposed_ends_lower
         );
+        for f in &self.failures {
+            out += &format!("FAILED: seed {} {}: {}\n", f.seed, f.method, f.error);
+        }
         out
     }
 }
