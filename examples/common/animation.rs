@@ -138,12 +138,23 @@ pub fn write_animation(
     }
     if gif && !frames.is_empty() {
         let path = dir.join("animation.gif");
-        let gif_size = region_size(&region, 480, (20, 20));
-        let root = BitMapBackend::gif(&path, gif_size, delay_ms)?.into_drawing_area();
+        let (w, h) = region_size(&region, 480, (20, 20));
+        let (w16, h16) = (u16::try_from(w)?, u16::try_from(h)?);
+        let mut encoder = gif::Encoder::new(std::fs::File::create(&path)?, w16, h16, &[])?;
+        encoder.set_repeat(gif::Repeat::Infinite)?;
+        let mut pixels = vec![0u8; 3 * w as usize * h as usize];
         for f in &frames {
-            draw_frame(&root, &region, &landmarks, f, None)?;
+            {
+                let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+                draw_frame(&root, &region, &landmarks, f, None)?;
+            }
+            // Anti-aliased edges give a frame more than 256 colours, so it is quantised; speed 1
+            // is the most faithful (at 10, as in plotters' own GIF backend, the cells' pastel
+            // colours merge into one).
+            let mut frame = gif::Frame::from_rgb_speed(w16, h16, &pixels, 1);
+            frame.delay = u16::try_from(delay_ms.div_ceil(10))?;
+            encoder.write_frame(&frame)?;
         }
-        drop(root);
         written.push(path);
     }
     Ok(written)
