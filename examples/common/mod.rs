@@ -80,7 +80,13 @@ pub fn write_report(scenario: &Scenario, runs: &[MethodRun], dir: &Path) -> AnyR
 
 /// Prints the table and where the files went.
 pub fn print_report(report: &Report, dir: &Path, seconds: f64) {
-    println!("{}", report.summary.table());
+    print!("{}", report.summary.table());
+    println!(
+        "(radius: the {:.0} % radius of each robot's own filter, team and time mean; bound: \
+         Proposition 1, which Lloyd does not compute; settles: first step within 1 % of the \
+         final cost for good)\n",
+        100.0 * report.summary.confidence
+    );
     println!("wrote into {} ({seconds:.1} s):", dir.display());
     for f in &report.files {
         println!("  {}", f.display());
