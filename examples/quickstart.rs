@@ -78,7 +78,8 @@ pub fn run(steps: usize) -> Result<(Vec<f64>, StepOutput)> {
     let mut last = StepOutput::default();
     for _ in 0..steps {
         // Each robot's data for the period that just ended: the (v, ω) it executed and what it
-        // saw. Landmark ids are optional (`Observation::anonymous` lets the filter associate).
+        // saw. Without landmark ids, use `Observation::anonymous` and set
+        // `slam: SlamOptions::nearest_neighbour()` in the options so the filters associate.
         let robots = (0..start.len())
             .map(|i| RobotInput {
                 id: i as u32,
