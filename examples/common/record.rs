@@ -1,8 +1,7 @@
-//! A planner wrapper that keeps what `History` does not: each robot's filter-based
-//! uncertainty radius at every step, and full reports (cells, covariances) every few steps.
+//! A planner wrapper that keeps what `History` does not: full reports (cells, centroids)
+//! every few steps.
 
 use coverage_control::Result;
-use coverage_control::estimation::uncertainty_radius;
 use coverage_control::planner::{Planner, RobotId, RobotReport, StepInput, StepOutput};
 use nalgebra::{Matrix3, Vector3};
 
@@ -16,31 +15,22 @@ pub struct Snapshot {
 }
 
 /// Forwards every call to `inner` and records along the way.
-///
-/// The radius is $\sqrt{\chi^2_2(p)\,\lambda_{\max}(P_{xy})}$ of the robot's own filter, for
-/// both methods: Lloyd partitions with zero-radius disks, but its robots localise exactly like
-/// the proposed method's, so this is the number to compare.
 #[derive(Debug)]
 pub struct Recorder<P> {
     inner: P,
     every: usize,
-    confidence: f64,
     step: usize,
-    /// Per step, per robot: the filter's uncertainty radius at `confidence`.
-    pub radii: Vec<Vec<f64>>,
     /// Reports at steps 0, `every`, 2·`every`, …
     pub snapshots: Vec<Snapshot>,
 }
 
 impl<P: Planner> Recorder<P> {
-    /// Records radii at `confidence` every step and reports every `every` steps (0: never).
-    pub fn new(inner: P, every: usize, confidence: f64) -> Self {
+    /// Records reports every `every` steps (0: never).
+    pub fn new(inner: P, every: usize) -> Self {
         Self {
             inner,
             every,
-            confidence,
             step: 0,
-            radii: Vec::new(),
             snapshots: Vec::new(),
         }
     }
@@ -70,17 +60,6 @@ impl<P: Planner> Planner for Recorder<P> {
 
     fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
         let out = self.inner.step(input)?;
-        let radii = out
-            .reports
-            .iter()
-            .map(|r| {
-                uncertainty_radius(
-                    &r.pose_covariance.fixed_view::<2, 2>(0, 0).into_owned(),
-                    self.confidence,
-                )
-            })
-            .collect::<Result<Vec<_>>>()?;
-        self.radii.push(radii);
         if self.every > 0 && self.step.is_multiple_of(self.every) {
             self.snapshots.push(Snapshot {
                 step: self.step,

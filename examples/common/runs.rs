@@ -1,6 +1,7 @@
 //! Running a scenario with both methods, and what a run is summarised to.
 
 use coverage_control::Result;
+use coverage_control::estimation::uncertainty_radius;
 use coverage_control::planner::Planner;
 use coverage_control::sim::{History, Scenario};
 use serde::Serialize;
@@ -115,12 +116,14 @@ pub fn run_method(scenario: &Scenario, method: Method, snapshot_every: usize) ->
         Method::Proposed => record(
             scenario,
             method,
-            Recorder::new(scenario.guaranteed_planner()?, snapshot_every, confidence),
+            Recorder::new(scenario.guaranteed_planner()?, snapshot_every),
+            confidence,
         ),
         Method::Lloyd => record(
             scenario,
             method,
-            Recorder::new(scenario.lloyd_planner()?, snapshot_every, confidence),
+            Recorder::new(scenario.lloyd_planner()?, snapshot_every),
+            confidence,
         ),
     }
 }
@@ -129,12 +132,25 @@ fn record<P: Planner>(
     scenario: &Scenario,
     method: Method,
     mut recorder: Recorder<P>,
+    confidence: f64,
 ) -> Result<MethodRun> {
     let history = scenario.run_with(&mut recorder)?;
+    // The filter's own radius for both methods: Lloyd partitions with zero-radius disks, but
+    // its robots localise exactly like the proposed method's, so this is the number to compare.
+    let radii = history
+        .steps
+        .iter()
+        .map(|s| {
+            s.pose_covariances
+                .iter()
+                .map(|c| uncertainty_radius(&c.fixed_view::<2, 2>(0, 0).into_owned(), confidence))
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(MethodRun {
         method,
         history,
-        radii: recorder.radii,
+        radii,
         snapshots: recorder.snapshots,
     })
 }

@@ -3,7 +3,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use crate::angle::wrap_angle;
-use crate::error::{Result, ensure_finite, ensure_positive};
+use crate::error::{Result, ensure_finite, ensure_non_negative, ensure_positive};
 
 /// Limits and gain of [`UnicycleTracker`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +18,10 @@ pub struct TrackerLimits {
     /// Whether the robot may drive backwards when the target lies behind it. Default false:
     /// forward-only robots turn on the spot instead.
     pub allow_reverse: bool,
+    /// Desired speeds below this (m/s) give (0, 0). Default 0.01, 1 % of the default speed
+    /// limit: a robot that has reached its centroid gets steps of a few millimetres whose
+    /// direction is noise, and without a dead band it would spin on the spot chasing them.
+    pub dead_band: f64,
 }
 
 impl Default for TrackerLimits {
@@ -27,6 +31,7 @@ impl Default for TrackerLimits {
             max_turn_rate: 2.0,
             heading_gain: 2.0,
             allow_reverse: false,
+            dead_band: 0.01,
         }
     }
 }
@@ -56,11 +61,13 @@ pub struct UnicycleTracker {
 }
 
 impl UnicycleTracker {
-    /// A tracker with validated limits (each finite and > 0).
+    /// A tracker with validated limits (speed, turn rate and gain finite and > 0, dead band
+    /// finite and ≥ 0).
     pub fn new(limits: TrackerLimits) -> Result<Self> {
         ensure_positive("max_speed", limits.max_speed)?;
         ensure_positive("max_turn_rate", limits.max_turn_rate)?;
         ensure_positive("heading_gain", limits.heading_gain)?;
+        ensure_non_negative("dead_band", limits.dead_band)?;
         Ok(Self { limits })
     }
 
@@ -71,13 +78,14 @@ impl UnicycleTracker {
 
     /// The command (v, ω) for a robot at `pose` = (x, y, θ) asked to move at `velocity`.
     ///
-    /// A zero desired velocity gives (0, 0). Non-finite input is an [`crate::Error::NonFinite`].
+    /// A desired speed below the dead band gives (0, 0). Non-finite input is an
+    /// [`crate::Error::NonFinite`].
     pub fn command(&self, pose: &Vector3<f64>, velocity: &Vector2<f64>) -> Result<(f64, f64)> {
         ensure_finite("pose heading", pose.z)?;
         ensure_finite("velocity x", velocity.x)?;
         ensure_finite("velocity y", velocity.y)?;
         let speed = velocity.norm();
-        if speed == 0.0 {
+        if speed == 0.0 || speed < self.limits.dead_band {
             return Ok((0.0, 0.0));
         }
         let mut error = wrap_angle(velocity.y.atan2(velocity.x) - pose.z);
@@ -122,6 +130,23 @@ mod tests {
         let (v, w) = r.command(&pose, &Vector2::new(-0.5, 0.0)).unwrap();
         assert!((v + 0.5).abs() < 1e-12 && w.abs() < 1e-12);
         assert_eq!(t.command(&pose, &Vector2::zeros()).unwrap(), (0.0, 0.0));
+        // A creeping target behind the robot: no spinning on the spot.
+        assert_eq!(
+            t.command(&pose, &Vector2::new(-0.005, 0.001)).unwrap(),
+            (0.0, 0.0)
+        );
+        let no_band = UnicycleTracker::new(TrackerLimits {
+            dead_band: 0.0,
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(
+            no_band
+                .command(&pose, &Vector2::new(-0.005, 0.001))
+                .unwrap()
+                .1,
+            2.0
+        );
         assert!(t.command(&pose, &Vector2::new(f64::NAN, 0.0)).is_err());
         assert!(
             UnicycleTracker::new(TrackerLimits {

@@ -1,6 +1,6 @@
 //! What a simulated run records, step by step.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::geometry::Disk;
 use crate::planner::RobotReport;
@@ -12,6 +12,8 @@ pub struct StepRecord {
     pub true_poses: Vec<Vector3<f64>>,
     /// The planner's pose estimates, in robot order.
     pub estimated_poses: Vec<Vector3<f64>>,
+    /// The covariances of those estimates.
+    pub pose_covariances: Vec<Matrix3<f64>>,
     /// The disks the planner partitioned with.
     pub disks: Vec<Disk>,
     /// Areas of the cells the robots steered by (gV, or V for Lloyd).

@@ -102,6 +102,7 @@ where
         history.steps.push(StepRecord {
             true_poses: world.poses().to_vec(),
             estimated_poses: out.reports.iter().map(|r| r.pose).collect(),
+            pose_covariances: out.reports.iter().map(|r| r.pose_covariance).collect(),
             disks: out.reports.iter().map(|r| r.disk).collect(),
             cell_areas: out.reports.iter().map(|r| r.cell.area()).collect(),
             outer_cell_areas: out
