@@ -3,7 +3,7 @@
 use nalgebra::Point2;
 
 use super::cubature;
-use super::moments::Moments;
+use super::moments::{FanAccumulator, Moments};
 use crate::error::{Error, Result};
 
 /// A triangle given by its three vertices, in either orientation.
@@ -47,6 +47,48 @@ pub trait Density {
     fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
         cubature::triangle_moments(self, triangle, rel_tol)
     }
+
+    /// Moments of φ over the polygon with counter-clockwise vertices `boundary`, star-shaped
+    /// about `center`, to the accuracy [`moments_with_tolerance`](super::moments_with_tolerance)
+    /// documents. Called by [`moments`](super::moments) with checked, finite input.
+    ///
+    /// The default fans the polygon into the triangles (centre, vₖ, vₖ₊₁) and sums their
+    /// [`triangle_moments`](Density::triangle_moments) with their orientation's sign. An
+    /// implementor that can integrate a whole polygon faster overrides it, as
+    /// [`Gaussian`](super::Gaussian) does (one pass over the edges by Green's theorem).
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        fan_moments(self, center, boundary, rel_tol)
+    }
+}
+
+/// The triangle fan of [`Density::polygon_moments`]: signed sum of the triangles
+/// (centre, vₖ, vₖ₊₁), degenerate ones skipped.
+pub(crate) fn fan_moments<D: Density + ?Sized>(
+    density: &D,
+    center: &Point2<f64>,
+    boundary: &[Point2<f64>],
+    rel_tol: f64,
+) -> Result<Moments> {
+    let n = boundary.len();
+    if n < 3 {
+        return Ok(Moments::zero());
+    }
+    let mut acc = FanAccumulator::new(*center);
+    for k in 0..n {
+        let tri: Triangle = [*center, boundary[k], boundary[(k + 1) % n]];
+        let area2 = signed_area2(&tri);
+        if area2 == 0.0 {
+            continue;
+        }
+        let piece = density.triangle_moments(&tri, rel_tol)?;
+        acc.add(&piece, area2.signum());
+    }
+    Ok(acc.finish())
 }
 
 impl<D: Density + ?Sized> Density for &D {
@@ -57,6 +99,15 @@ impl<D: Density + ?Sized> Density for &D {
     fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
         (**self).triangle_moments(triangle, rel_tol)
     }
+
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        (**self).polygon_moments(center, boundary, rel_tol)
+    }
 }
 
 impl<D: Density + ?Sized> Density for Box<D> {
@@ -66,6 +117,15 @@ impl<D: Density + ?Sized> Density for Box<D> {
 
     fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
         (**self).triangle_moments(triangle, rel_tol)
+    }
+
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        (**self).polygon_moments(center, boundary, rel_tol)
     }
 }
 

@@ -4,7 +4,8 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::density::{Density, Triangle};
+use super::density::{Density, Triangle, fan_moments};
+use super::gaussian_boundary::boundary_moments;
 use super::moments::Moments;
 use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES};
 use crate::error::{
@@ -113,10 +114,41 @@ impl Density for Gaussian {
         if self.weight == 0.0 {
             return Ok(Moments::zero());
         }
-        let z = t.map(|p| Point2::from(self.inv_chol * (p - self.mean)));
-        let Some(w) = whitened_moments(&z, rel_tol)? else {
+        let z = t.map(|p| self.whiten(&p));
+        match whitened_moments(&z, rel_tol)? {
+            Some(w) => self.unwhiten(&w),
+            None => Ok(Moments::zero()),
+        }
+    }
+
+    /// One pass over the polygon's edges (see [`boundary_moments`]); where its error bound
+    /// cannot meet `rel_tol`, the triangle fan.
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        if self.weight == 0.0 || boundary.len() < 3 {
             return Ok(Moments::zero());
-        };
+        }
+        let vertex = |k: usize| self.whiten(&boundary[k]);
+        match boundary_moments(boundary.len(), vertex, self.whiten(center), rel_tol) {
+            Some(w) => self.unwhiten(&w),
+            None => fan_moments(self, center, boundary, rel_tol),
+        }
+    }
+}
+
+impl Gaussian {
+    /// z = L⁻¹(q − μ).
+    #[inline]
+    pub(crate) fn whiten(&self, q: &Point2<f64>) -> Point2<f64> {
+        Point2::from(self.inv_chol * (q - self.mean))
+    }
+
+    /// Moments of φ from those of e^{−|z|²/2} over the whitened region.
+    fn unwhiten(&self, w: &WhitenedMoments) -> Result<Moments> {
         let scale = self.weight * self.chol[(0, 0)] * self.chol[(1, 1)];
         let mass = scale * w.mass;
         if !(mass > 0.0) {
@@ -171,11 +203,22 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
         }
         Ok(())
     };
-    if p1.x > p0.x {
+    // A piece is a share (its width / the triangle's) of the area, with weight within a
+    // factor e^{r²max/2} of the rest: one far thinner than the tolerance, or at the rounding
+    // level of the x-coordinates, is dropped, since its steep edge would only feed rounding
+    // noise to the quadrature (which then cannot converge).
+    let r2max = p0
+        .coords
+        .norm_squared()
+        .max(p1.coords.norm_squared())
+        .max(p2.coords.norm_squared());
+    let negligible =
+        (1e-3 * rel_tol * (-0.5 * r2max).exp()).max(64.0 * f64::EPSILON) * (p2.x - p0.x);
+    if p1.x - p0.x > negligible {
         let s = (p1.y - p0.y) / (p1.x - p0.x);
         piece(p0.x, p1.x, &|x| p0.y + (x - p0.x) * s)?;
     }
-    if p2.x > p1.x {
+    if p2.x - p1.x > negligible {
         let s = (p2.y - p1.y) / (p2.x - p1.x);
         piece(p1.x, p2.x, &|x| p1.y + (x - p1.x) * s)?;
     }

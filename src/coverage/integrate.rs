@@ -1,7 +1,7 @@
 //! Moments of a density over a star-shaped region, by fanning it into triangles.
 
-use super::density::{Density, Triangle, signed_area2};
-use super::moments::{FanAccumulator, Moments};
+use super::density::Density;
+use super::moments::Moments;
 use super::region::StarShaped;
 use crate::error::{Result, ensure_finite_point, ensure_positive};
 
@@ -73,17 +73,7 @@ where
     {
         ensure_finite_point(format!("vertex {k}"), p)?;
     }
-    let mut acc = FanAccumulator::new(center);
-    for k in 0..n {
-        let tri: Triangle = [center, v[k], v[(k + 1) % n]];
-        let area2 = signed_area2(&tri);
-        if area2 == 0.0 {
-            continue;
-        }
-        let piece = density.triangle_moments(&tri, rel_tol)?;
-        acc.add(&piece, area2.signum());
-    }
-    Ok(acc.finish())
+    density.polygon_moments(&center, v, rel_tol)
 }
 
 #[cfg(test)]

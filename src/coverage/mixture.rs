@@ -58,4 +58,17 @@ impl Density for GaussianMixture {
         }
         Ok(total)
     }
+
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        let mut total = Moments::zero();
+        for g in &self.components {
+            total += g.polygon_moments(center, boundary, rel_tol)?;
+        }
+        Ok(total)
+    }
 }

@@ -51,6 +51,7 @@ mod cubature;
 mod density;
 mod fn_density;
 mod gaussian;
+mod gaussian_boundary;
 mod grid;
 mod integrate;
 mod mixture;

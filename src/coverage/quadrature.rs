@@ -113,7 +113,7 @@ where
 /// Fails with [`Error::NoConvergence`] when that needs more than 64 intervals; integrand
 /// errors are passed on.
 pub(crate) fn integrate<const N: usize, F>(
-    mut f: F,
+    f: F,
     a: f64,
     b: f64,
     rel_tol: f64,
@@ -122,10 +122,31 @@ pub(crate) fn integrate<const N: usize, F>(
 where
     F: FnMut(f64) -> Result<[f64; N]>,
 {
+    integrate_with_error(f, a, b, rel_tol, scales).map(|(value, _, _)| value)
+}
+
+/// [`integrate`], also returning the summed error estimates and integrals of |f| per
+/// component.
+pub(crate) fn integrate_with_error<const N: usize, F>(
+    mut f: F,
+    a: f64,
+    b: f64,
+    rel_tol: f64,
+    scales: [f64; N],
+) -> Result<([f64; N], [f64; N], [f64; N])>
+where
+    F: FnMut(f64) -> Result<[f64; N]>,
+{
     if b <= a {
-        return Ok([0.0; N]);
+        return Ok(([0.0; N], [0.0; N], [0.0; N]));
     }
     let first = apply_rule(&mut f, a, b)?;
+    let tol = rel_tol.max(ROUNDOFF_FLOOR);
+    // Most calls converge on the first rule: answer before setting up the interval table,
+    // whose initialisation (64 pieces) would otherwise dominate short integrals.
+    if (0..N).all(|c| first.err[c] <= tol * first.abs[c].max(scales[c] * first.abs[0])) {
+        return Ok((first.value, first.err, first.abs));
+    }
     let mut pieces = [first; MAX_INTERVALS];
     let mut count = 1;
     loop {
@@ -139,12 +160,12 @@ where
                 err[c] += p.err[c];
             }
         }
+        let raw_abs = abs;
         for c in 0..N {
             abs[c] = abs[c].max(scales[c] * abs[0]);
         }
-        let tol = rel_tol.max(ROUNDOFF_FLOOR);
         if (0..N).all(|c| err[c] <= tol * abs[c]) {
-            return Ok(value);
+            return Ok((value, err, raw_abs));
         }
         // Bisect the piece with the largest error relative to its component's scale.
         let score = |p: &Piece<N>| {
