@@ -2,10 +2,10 @@
 
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
-use super::Planner;
 use super::command::steer;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Team, disks, partition_sites};
+use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{
     DEFAULT_REL_TOL, Density, Moments, centroid_error_bound_from_moments, expected_cell_cost,
@@ -116,7 +116,7 @@ impl GuaranteedCoverageOptions {
 /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
 /// let density = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())?;
 /// let motion = Unicycle::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.005)))?;
-/// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.001)), 4.0, 6.3)?;
+/// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 0.001)), 4.0, std::f64::consts::TAU)?;
 /// let mut planner = GuaranteedCoverage::new(
 ///     region, density, motion, sensor, GuaranteedCoverageOptions::default())?;
 /// planner.add_robot(0, Vector3::new(8.0, 8.0, 0.0), Matrix3::identity() * 1e-4)?;
@@ -196,53 +196,117 @@ impl<D: Density> GuaranteedCoverage<D> {
             .find(|m| m.id == id)
             .map(|m| &m.slam)
     }
+}
 
+/// What the per-robot work of a step reads: shared, immutable, so robots can be processed on
+/// any thread.
+struct Shared<'a, D> {
+    region: &'a ConvexPolygon,
+    density: &'a D,
+    options: &'a GuaranteedCoverageOptions,
+    disks: &'a [Disk],
+}
+
+/// One robot's coverage quantities for a step (everything but the momentum update).
+struct Share {
+    bound: f64,
+    expected: f64,
+    centroid: Option<Point2<f64>>,
+    target: Point2<f64>,
+    /// λ times the gradient of the Proposition 1 bound (zero when λ = 0).
+    bound_gradient: Vector2<f64>,
+}
+
+impl<D: Density> Shared<'_, D> {
     /// Moments of a cell at the planner's accuracy.
     fn moments(&self, cell: &Cell) -> Result<Moments> {
-        moments_with_tolerance(cell, &self.density, self.options.moment_tolerance)
+        moments_with_tolerance(cell, self.density, self.options.moment_tolerance)
+    }
+
+    /// Robot `i`'s share of step 4 from its cells, position covariance and look-ahead point.
+    fn share(
+        &self,
+        partitioner: &mut Partitioner,
+        i: usize,
+        gv: &Cell,
+        dgv: &Cell,
+        covariance: &nalgebra::Matrix2<f64>,
+    ) -> Result<Share> {
+        let (mg, md) = (self.moments(gv)?, self.moments(dgv)?);
+        let bound = centroid_error_bound_from_moments(&mg, &md, dgv.diameter())?;
+        let mean = self.disks[i].center();
+        let expected = expected_cell_cost(&mg, &mean, covariance)?;
+        let centroid = mg.centroid();
+        let target = match centroid {
+            Some(c) => c,
+            None => self.fallback_target(partitioner, i)?.unwrap_or(mean),
+        };
+        let lambda = self.options.centroid_error_weight;
+        let bound_gradient = if lambda > 0.0 {
+            self.bound_gradient(partitioner, i, bound)? * lambda
+        } else {
+            Vector2::zeros()
+        };
+        Ok(Share {
+            bound,
+            expected,
+            centroid,
+            target,
+            bound_gradient,
+        })
     }
 
     /// Where a robot with an empty gV cell heads: the centroid of its ordinary Voronoi cell
     /// about the disk centres, the best guess of its true cell, whose centroid lies on its own
     /// side of every neighbour and so moves crowded robots apart.
-    fn fallback_target(&mut self, i: usize, disks: &[Disk]) -> Result<Option<Point2<f64>>> {
-        let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-        let cell = self.partitioner.voronoi_cell(i, &self.region, &sites)?;
+    fn fallback_target(
+        &self,
+        partitioner: &mut Partitioner,
+        i: usize,
+    ) -> Result<Option<Point2<f64>>> {
+        let sites: Vec<Point2<f64>> = self.disks.iter().map(Disk::center).collect();
+        let cell = partitioner.voronoi_cell(i, self.region, &sites)?;
         Ok(self.moments(&cell)?.centroid())
     }
 
     /// Proposition 1 bound of robot `i` with its centre moved to `centre`, from its own cells.
-    fn bound_at(&mut self, i: usize, disks: &[Disk], centre: Point2<f64>) -> Result<f64> {
-        let mut moved = disks.to_vec();
-        moved[i] = Disk::new(centre, disks[i].radius())?;
+    fn bound_at(
+        &self,
+        partitioner: &mut Partitioner,
+        i: usize,
+        centre: Point2<f64>,
+    ) -> Result<f64> {
+        let mut moved = self.disks.to_vec();
+        moved[i] = Disk::new(centre, self.disks[i].radius())?;
         let tol = self.options.arc_tolerance;
-        let g = self
-            .partitioner
-            .guaranteed_cell(i, &self.region, &moved, tol)?;
-        let d = self
-            .partitioner
-            .dual_guaranteed_cell(i, &self.region, &moved, tol)?;
+        let g = partitioner.guaranteed_cell(i, self.region, &moved, tol)?;
+        let d = partitioner.dual_guaranteed_cell(i, self.region, &moved, tol)?;
         let (mg, md) = (self.moments(&g)?, self.moments(&d)?);
         centroid_error_bound_from_moments(&mg, &md, d.diameter())
     }
 
     /// Central-difference gradient of the bound in robot `i`'s centre; a side that would leave
     /// the region falls back to a one-sided difference.
-    fn bound_gradient(&mut self, i: usize, disks: &[Disk], at_centre: f64) -> Result<Vector2<f64>> {
+    fn bound_gradient(
+        &self,
+        partitioner: &mut Partitioner,
+        i: usize,
+        at_centre: f64,
+    ) -> Result<Vector2<f64>> {
         let h = (self.options.arc_tolerance * 10.0).max(1e-6 * self.region.diameter());
-        let c = disks[i].center();
+        let c = self.disks[i].center();
         let mut g = Vector2::zeros();
         for axis in 0..2 {
             let mut e = Vector2::zeros();
             e[axis] = h;
             let (plus, minus) = (c + e, c - e);
             let fp = if self.region.contains(&plus) {
-                Some(self.bound_at(i, disks, plus)?)
+                Some(self.bound_at(partitioner, i, plus)?)
             } else {
                 None
             };
             let fm = if self.region.contains(&minus) {
-                Some(self.bound_at(i, disks, minus)?)
+                Some(self.bound_at(partitioner, i, minus)?)
             } else {
                 None
             };
@@ -257,7 +321,42 @@ impl<D: Density> GuaranteedCoverage<D> {
     }
 }
 
-impl<D: Density> Planner for GuaranteedCoverage<D> {
+/// Every robot's [`Share`], in robot order: on rayon's threads with the `parallel` feature
+/// (each worker with its own partitioner scratch; in turn on a one-thread pool), else in turn
+/// with the planner's own scratch. Each share is a pure function of the step's cells and
+/// disks, so both give the same bits.
+fn shares<D: Density + MaybeSync>(
+    shared: &Shared<'_, D>,
+    partitioner: &mut Partitioner,
+    gv: &[Cell],
+    dgv: &[Cell],
+    covariances: &[nalgebra::Matrix2<f64>],
+) -> Result<Vec<Share>> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        // A one-thread pool gains nothing from the fork-join machinery.
+        if rayon::current_num_threads() == 1 {
+            return (0..gv.len())
+                .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
+                .collect();
+        }
+        (0..gv.len())
+            .into_par_iter()
+            .map_init(Partitioner::new, |p, i| {
+                shared.share(p, i, &gv[i], &dgv[i], &covariances[i])
+            })
+            .collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        (0..gv.len())
+            .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
+            .collect()
+    }
+}
+
+impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
     fn name(&self) -> &str {
         "guaranteed Voronoi + momentum (proposed)"
     }
@@ -320,7 +419,7 @@ impl<D: Density> Planner for GuaranteedCoverage<D> {
     }
 }
 
-impl<D: Density> GuaranteedCoverage<D> {
+impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
     /// Steps 4 and 5 for every robot, once the cells are known.
     fn plan(
         &mut self,
@@ -331,25 +430,30 @@ impl<D: Density> GuaranteedCoverage<D> {
         gv: &[Cell],
         dgv: &[Cell],
     ) -> Result<StepOutput> {
+        let covariances: Vec<_> = estimates
+            .iter()
+            .map(|e| self.team.members[e.member].slam.position_covariance())
+            .collect();
+        let shared = Shared {
+            region: &self.region,
+            density: &self.density,
+            options: &self.options,
+            disks,
+        };
+        let shares = shares(&shared, &mut self.partitioner, gv, dgv, &covariances)?;
         let mut out = StepOutput::default();
-        for (i, e) in estimates.iter().enumerate() {
-            let (mg, md) = (self.moments(&gv[i])?, self.moments(&dgv[i])?);
-            let bound = centroid_error_bound_from_moments(&mg, &md, dgv[i].diameter())?;
-            let mean = disks[i].center();
-            let covariance = self.team.members[e.member].slam.position_covariance();
-            let expected = expected_cell_cost(&mg, &mean, &covariance)?;
-            let centroid = mg.centroid();
-            let target = match centroid {
-                Some(c) => c,
-                None => self.fallback_target(i, disks)?.unwrap_or(mean),
-            };
+        for (i, (e, share)) in estimates.iter().zip(shares).enumerate() {
+            let Share {
+                bound,
+                expected,
+                centroid,
+                target,
+                bound_gradient,
+            } = share;
             // With Nesterov momentum the gradient is taken at the look-ahead point.
+            let mean = disks[i].center();
             let look = self.team.members[e.member].descent.lookahead(&mean);
-            let mut gradient = look - target;
-            if self.options.centroid_error_weight > 0.0 {
-                let gb = self.bound_gradient(i, disks, bound)?;
-                gradient += self.options.centroid_error_weight * gb;
-            }
+            let gradient = look - target + bound_gradient;
             let member = &mut self.team.members[e.member];
             let command = steer(member, &self.tracker, &gradient, input.dt)?;
             out.expected_cost += expected;
@@ -371,5 +475,54 @@ impl<D: Density> GuaranteedCoverage<D> {
             });
         }
         Ok(out)
+    }
+}
+
+#[cfg(all(test, feature = "parallel", feature = "scenario"))]
+mod parallel_tests {
+    use crate::planner::{Planner, RobotInput, StepInput};
+    use crate::sim::Scenario;
+
+    /// Runs `steps` steps of the paper's scenario with 20 robots (λ > 0, so the bound's
+    /// gradient is threaded too) in a rayon pool of `threads` threads.
+    fn run_in_pool(threads: usize, steps: usize) -> Vec<crate::planner::StepOutput> {
+        let mut s = Scenario::paper();
+        s.robots.count = 20;
+        s.planner.centroid_error_weight = 0.5;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut planner = s.guaranteed_planner().unwrap();
+            let mut world = s.world().unwrap();
+            let mut outputs = Vec::new();
+            let mut odometry = vec![nalgebra::Vector2::zeros(); s.robots.count];
+            for _ in 0..steps {
+                let robots = planner
+                    .robot_ids()
+                    .into_iter()
+                    .zip(world.sense())
+                    .zip(&odometry)
+                    .map(|((id, observations), u)| RobotInput {
+                        observations,
+                        ..RobotInput::new(id, *u)
+                    })
+                    .collect();
+                let out = planner.step(&StepInput { dt: s.dt, robots }).unwrap();
+                odometry = world.advance(&out.commands, s.dt).unwrap();
+                outputs.push(out);
+            }
+            outputs
+        })
+    }
+
+    #[test]
+    fn parallel_steps_equal_sequential_steps() {
+        // One thread takes the sequential path; three take rayon's.
+        let sequential = run_in_pool(1, 8);
+        let parallel = run_in_pool(3, 8);
+        assert_eq!(sequential, parallel);
+        assert!(sequential.iter().all(|o| o.expected_cost.is_finite()));
     }
 }

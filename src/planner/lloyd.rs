@@ -61,7 +61,7 @@ impl Default for LloydOptions {
 ///
 /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
 /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
-/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, 6.3)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)?;
 /// let mut lloyd = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
 /// lloyd.add_robot(7, Vector3::new(0.2, 0.5, 0.0), Matrix3::zeros())?;
 /// let out = lloyd.step(&StepInput { dt: 0.1, robots: vec![RobotInput::new(7, Vector2::zeros())] })?;

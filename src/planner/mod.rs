@@ -28,6 +28,28 @@ pub use step::{RobotCommand, RobotId, RobotInput, RobotReport, StepInput, StepOu
 
 use crate::error::Result;
 
+/// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
+/// [`GuaranteedCoverage`] to be a [`Planner`].
+///
+/// With `parallel`, the per-robot work of a step (moments, bound, gradient) runs on rayon's
+/// threads, which share the density. Note that enabling the feature thus adds a `Sync`
+/// requirement on densities (every density of this crate, and the simulator's boxed
+/// scenario density, is `Sync`).
+#[cfg(feature = "parallel")]
+pub trait MaybeSync: Sync {}
+#[cfg(feature = "parallel")]
+impl<T: Sync + ?Sized> MaybeSync for T {}
+
+/// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
+/// [`GuaranteedCoverage`] to be a [`Planner`].
+///
+/// With `parallel`, the per-robot work of a step (moments, bound, gradient) runs on rayon's
+/// threads, which share the density; without it, nothing is required.
+#[cfg(not(feature = "parallel"))]
+pub trait MaybeSync {}
+#[cfg(not(feature = "parallel"))]
+impl<T: ?Sized> MaybeSync for T {}
+
 /// A coverage planner for a team, driven one control period at a time.
 ///
 /// Robots may join ([`add_robot`](Planner::add_robot)) and leave
