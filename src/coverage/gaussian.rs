@@ -180,6 +180,20 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
     let a = Point2::from((p0.coords + p1.coords + p2.coords) / 3.0);
     let size = (p2 - p0).norm().max((p1 - p0).norm()).max((p2 - p1).norm());
     let scales = [1.0, size, size, size * size, size * size, size * size];
+    let r2max = p0
+        .coords
+        .norm_squared()
+        .max(p1.coords.norm_squared())
+        .max(p2.coords.norm_squared());
+    // A sliver's area is only known from its coordinates to about 8ε·c·W/(2·area) (c the
+    // coordinates' size, W the width): no rule can do better, so the tolerance is floored
+    // there. Its share of a cell's moments is at that same rounding level.
+    let (u, v) = (p1 - p0, p2 - p0);
+    let area2 = (u.x * v.y - u.y * v.x).abs();
+    let c = [p0, p1, p2]
+        .iter()
+        .fold(0.0_f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    let rel_tol = rel_tol.max(16.0 * f64::EPSILON * c.max(1.0) * (p2.x - p0.x) / area2);
     let long = |x: f64| p0.y + (x - p0.x) * ((p2.y - p0.y) / (p2.x - p0.x));
     let mut total = [0.0; 6];
     let mut piece = |x0: f64, x1: f64, short: &dyn Fn(f64) -> f64| -> Result<()> {
@@ -197,7 +211,13 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
                 e * h2,
             ])
         };
-        let r = quadrature::integrate(strip, x0, x1, rel_tol, scales)?;
+        // The piece is a share f = width/full width of the area, so its integrals are at most
+        // f·e^{r²max/2} times the triangle's: it may have that much more relative error, which
+        // keeps a sliver's rounding noise (its height is a difference of nearly equal lines)
+        // from stalling the rule while the triangle's error stays within rel_tol.
+        let share = (x1 - x0) / (p2.x - p0.x) * (0.5 * r2max).exp();
+        let tol = (0.5 * rel_tol / share).max(rel_tol);
+        let r = quadrature::integrate(strip, x0, x1, tol, scales)?;
         for (t, v) in total.iter_mut().zip(r) {
             *t += v;
         }
@@ -207,11 +227,6 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
     // factor e^{r²max/2} of the rest: one far thinner than the tolerance, or at the rounding
     // level of the x-coordinates, is dropped, since its steep edge would only feed rounding
     // noise to the quadrature (which then cannot converge).
-    let r2max = p0
-        .coords
-        .norm_squared()
-        .max(p1.coords.norm_squared())
-        .max(p2.coords.norm_squared());
     let negligible =
         (1e-3 * rel_tol * (-0.5 * r2max).exp()).max(64.0 * f64::EPSILON) * (p2.x - p0.x);
     if p1.x - p0.x > negligible {
