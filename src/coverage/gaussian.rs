@@ -121,7 +121,7 @@ impl Density for Gaussian {
         }
     }
 
-    /// One pass over the polygon's edges (see [`boundary_moments`]); where its error bound
+    /// One pass over the polygon's edges by Green's theorem; where its error bound
     /// cannot meet `rel_tol`, the triangle fan.
     fn polygon_moments(
         &self,

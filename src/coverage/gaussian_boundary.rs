@@ -45,6 +45,21 @@ pub(crate) const K7_WEIGHTS: [f64; 4] = [
 /// Weights of the 3-point Gauss rule on nodes 1 and 3 of [`K7_NODES`].
 pub(crate) const G3_WEIGHTS: [f64; 2] = [5.0 / 9.0, 8.0 / 9.0];
 
+/// The 7 nodes on [-1, 1] with their K7 and G3 weights (0 off the Gauss nodes).
+pub(crate) fn k7_rule() -> [(f64, f64, f64); 7] {
+    let mut rule = [(0.0, 0.0, 0.0); 7];
+    for k in 0..4 {
+        let wg = match k {
+            1 => G3_WEIGHTS[0],
+            3 => G3_WEIGHTS[1],
+            _ => 0.0,
+        };
+        rule[k] = (-K7_NODES[k], K7_WEIGHTS[k], wg);
+        rule[6 - k] = (K7_NODES[k], K7_WEIGHTS[k], wg);
+    }
+    rule
+}
+
 /// Number of edge integrands: mass share, ∫w ds, ∫(x − oₓ)w ds, ∫(y − o_y)w ds.
 const K: usize = 4;
 
@@ -79,20 +94,12 @@ impl Edge {
     fn k7(&self) -> ([f64; K], [f64; K], [f64; K]) {
         let half = 0.5 * self.len;
         let (mut kron, mut gauss, mut abs) = ([0.0; K], [0.0; K], [0.0; K]);
-        for (k, (&x, &wk)) in K7_NODES.iter().zip(&K7_WEIGHTS).enumerate() {
-            let wg = match k {
-                1 => G3_WEIGHTS[0],
-                3 => G3_WEIGHTS[1],
-                _ => 0.0,
-            };
-            let nodes: &[f64] = if k == 3 { &[0.0] } else { &[-1.0, 1.0] };
-            for s in nodes {
-                let f = self.integrands(half * (1.0 + s * x));
-                for c in 0..K {
-                    kron[c] += wk * f[c];
-                    gauss[c] += wg * f[c];
-                    abs[c] += wk * f[c].abs();
-                }
+        for (x, wk, wg) in k7_rule() {
+            let f = self.integrands(half * (1.0 + x));
+            for c in 0..K {
+                kron[c] += wk * f[c];
+                gauss[c] += wg * f[c];
+                abs[c] += wk * f[c].abs();
             }
         }
         let mut err = [0.0; K];
@@ -233,6 +240,11 @@ pub(crate) fn boundary_moments(
     if !(first.mass > 0.0) {
         return None;
     }
+    if size <= SERIES_MAX_SIZE
+        && let Some(w) = recursion_moments(n, &vertex, o, size, rel_tol)
+    {
+        return Some(w);
+    }
     // Second pass: adaptive Gauss–Kronrod (7/15) per edge, asked for the relative tolerance
     // that the first pass's sums say the bound needs (or the rounding floor), and charged its
     // own error estimates.
@@ -262,6 +274,102 @@ pub(crate) fn boundary_moments(
     meets(&second, rel_tol, size).then(|| finish(&second, o))
 }
 
+/// Cells up to this whitened radius try [`recursion_moments`] when the direct formulas
+/// cannot certify their second moments.
+const SERIES_MAX_SIZE: f64 = 0.5;
+
+/// Highest power of ξ = x − oₓ kept by [`recursion_moments`].
+const SERIES_ORDER: usize = 18;
+
+/// Moments of a small polygon about o through the downward recursion
+/// $(k+1)A_{k,l} = B_{k+1,l} + o_x A_{k+1,l} + A_{k+2,l}$ for
+/// $A_{k,l} = \int_P \xi^k\eta^l w$ ($\xi = x - o_x$, $\eta = y - o_y$), with
+/// $B_{j,l} = \oint \xi^j\eta^l w\,dy$ from the 7-point rule along the edges. It follows from
+/// $\partial_x[\xi^{k+1}\eta^l w] = (k+1)\xi^k\eta^l w - x\,\xi^{k+1}\eta^l w$; every term is
+/// of the size of the result, so small cells lose nothing to cancellation. The recursion
+/// starts from $A \approx 0$ beyond [`SERIES_ORDER`], charged its bound
+/// $|A_{k,l}| \le \rho^{k+l} M$ (ρ the radius about o, M a bound on the mass), and carries
+/// that and the rule's error estimates down to the moments.
+fn recursion_moments(
+    n: usize,
+    vertex: &impl Fn(usize) -> Point2<f64>,
+    o: Point2<f64>,
+    size: f64,
+    rel_tol: f64,
+) -> Option<WhitenedMoments> {
+    const J: usize = SERIES_ORDER + 2;
+    // b[l][j] = B_{j,l} for j = 0..J (j = 0 unused), with error estimates and |·| sums.
+    let mut b = [[0.0; J + 1]; 3];
+    let mut be = [[0.0; J + 1]; 3];
+    let mut area2 = 0.0;
+    for k in 0..n {
+        let (a, c) = (vertex(k), vertex((k + 1) % n));
+        area2 += (a.x - o.x) * (c.y - o.y) - (a.y - o.y) * (c.x - o.x);
+        let d = c - a;
+        if d.y == 0.0 {
+            continue;
+        }
+        let half = 0.5;
+        let (mut kron, mut gauss, mut abs) =
+            ([[0.0; J + 1]; 3], [[0.0; J + 1]; 3], [[0.0; J + 1]; 3]);
+        for (x, wk, wg) in k7_rule() {
+            let p = a + d * (half * (1.0 + x));
+            let (xi, eta) = (p.x - o.x, p.y - o.y);
+            let e = (-0.5 * p.coords.norm_squared()).exp();
+            let mut le = e;
+            for l in 0..3 {
+                let mut f = le;
+                for j in 1..=J {
+                    f *= xi;
+                    kron[l][j] += wk * f;
+                    gauss[l][j] += wg * f;
+                    abs[l][j] += wk * f.abs();
+                }
+                le *= eta;
+            }
+        }
+        // ∮ f dy over the edge = d_y ∫₀¹ f dt; the rule ran on [0, 1] with half-width ½.
+        let scale = d.y * half;
+        for l in 0..3 {
+            for j in 1..=J {
+                b[l][j] += scale * kron[l][j];
+                be[l][j] += (scale * (kron[l][j] - gauss[l][j])).abs()
+                    + (16 + n) as f64 * f64::EPSILON * (scale * abs[l][j]).abs();
+            }
+        }
+    }
+    if !(area2 > 0.0) {
+        return None;
+    }
+    // w ≤ e^{−d²/2} on the polygon, d ≥ |o| − ρ its distance from the weight's centre.
+    let reach = (o.coords.norm() - size).max(0.0);
+    let mass_bound = 0.5 * area2 * (-0.5 * reach * reach).exp();
+    let ox = o.x.abs();
+    // a[l][k], e[l][k] for k = 0..=SERIES_ORDER + 2.
+    let mut a = [[0.0; J + 1]; 3];
+    let mut e = [[0.0; J + 1]; 3];
+    for l in 0..3 {
+        e[l][J] = size.powi((J + l) as i32) * mass_bound;
+        e[l][J - 1] = size.powi((J - 1 + l) as i32) * mass_bound;
+        for k in (0..J - 1).rev() {
+            let next2 = if k + 2 < J - 1 { a[l][k + 2] } else { 0.0 };
+            a[l][k] = (b[l][k + 1] + o.x * a[l][k + 1] + next2) / (k + 1) as f64;
+            e[l][k] = (be[l][k + 1] + ox * e[l][k + 1] + e[l][k + 2]) / (k + 1) as f64
+                + 4.0 * f64::EPSILON * a[l][k].abs();
+        }
+    }
+    let m = a[0][0];
+    let assembled = Assembled {
+        mass: m,
+        first: Vector2::new(a[0][1], a[1][0]),
+        second: Matrix2::new(a[0][2], a[1][1], a[1][1], a[2][0]),
+        err_mass: e[0][0],
+        err_first: e[0][1].max(e[1][0]),
+        err_second: e[0][2].max(e[1][1]).max(e[2][0]),
+    };
+    meets(&assembled, rel_tol, size).then(|| finish(&assembled, o))
+}
+
 fn finish(a: &Assembled, o: Point2<f64>) -> WhitenedMoments {
     let d = a.first / a.mass;
     WhitenedMoments {
@@ -284,18 +392,9 @@ mod tests {
                 0.0
             };
             let (mut k, mut g) = (0.0, 0.0);
-            for (j, (&x, &w)) in K7_NODES.iter().zip(&K7_WEIGHTS).enumerate() {
-                let wg = match j {
-                    1 => G3_WEIGHTS[0],
-                    3 => G3_WEIGHTS[1],
-                    _ => 0.0,
-                };
-                let nodes: &[f64] = if j == 3 { &[0.0] } else { &[-1.0, 1.0] };
-                for s in nodes {
-                    let p = (s * x).powi(d);
-                    k += w * p;
-                    g += wg * p;
-                }
+            for (x, wk, wg) in k7_rule() {
+                k += wk * x.powi(d);
+                g += wg * x.powi(d);
             }
             assert!((k - exact).abs() < 1e-15, "K7 degree {d}: {k} vs {exact}");
             if d <= 5 {
@@ -359,11 +458,11 @@ mod tests {
             let fan = fan_moments(g, &c, &v, 1e-11).unwrap();
             assert_close(&fast, &fan, r, 1e-10);
         }
-        // On the paper's region the one-pass path is the one taken, not the fallback.
-        // Small cells (whitened size ≲ 0.1) cannot certify their second moment (the Green
-        // formula cancels as 1/L²) and fall back; most cells of the paper take the fast path.
+        // On the paper's density most cells take a one-pass path (direct formulas, or the
+        // recursion for small cells) rather than the fan; the rest (cells far out in the tail
+        // for their size) fall back, and all agree with the fan.
         assert!(
-            used > 120,
+            used > 155,
             "boundary path used on {used} of 200 paper cells"
         );
     }
