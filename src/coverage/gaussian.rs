@@ -4,7 +4,8 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::density::{Density, Triangle};
+use super::density::{Density, Triangle, fan_moments};
+use super::gaussian_boundary::boundary_moments;
 use super::moments::Moments;
 use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES};
 use crate::error::{
@@ -113,10 +114,41 @@ impl Density for Gaussian {
         if self.weight == 0.0 {
             return Ok(Moments::zero());
         }
-        let z = t.map(|p| Point2::from(self.inv_chol * (p - self.mean)));
-        let Some(w) = whitened_moments(&z, rel_tol)? else {
+        let z = t.map(|p| self.whiten(&p));
+        match whitened_moments(&z, rel_tol)? {
+            Some(w) => self.unwhiten(&w),
+            None => Ok(Moments::zero()),
+        }
+    }
+
+    /// One pass over the polygon's edges by Green's theorem; where its error bound
+    /// cannot meet `rel_tol`, the triangle fan.
+    fn polygon_moments(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<Moments> {
+        if self.weight == 0.0 || boundary.len() < 3 {
             return Ok(Moments::zero());
-        };
+        }
+        let vertex = |k: usize| self.whiten(&boundary[k]);
+        match boundary_moments(boundary.len(), vertex, self.whiten(center), rel_tol) {
+            Some(w) => self.unwhiten(&w),
+            None => fan_moments(self, center, boundary, rel_tol),
+        }
+    }
+}
+
+impl Gaussian {
+    /// z = L⁻¹(q − μ).
+    #[inline]
+    pub(crate) fn whiten(&self, q: &Point2<f64>) -> Point2<f64> {
+        Point2::from(self.inv_chol * (q - self.mean))
+    }
+
+    /// Moments of φ from those of e^{−|z|²/2} over the whitened region.
+    fn unwhiten(&self, w: &WhitenedMoments) -> Result<Moments> {
         let scale = self.weight * self.chol[(0, 0)] * self.chol[(1, 1)];
         let mass = scale * w.mass;
         if !(mass > 0.0) {
@@ -136,9 +168,6 @@ pub(crate) struct WhitenedMoments {
     pub(crate) central: Matrix2<f64>,
 }
 
-/// Relative x-extent under which a piece of a triangle is integrated without adaptivity.
-const SLIVER: f64 = 1e-9;
-
 /// `None` for a degenerate triangle or one whose mass underflows to zero.
 pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<WhitenedMoments>> {
     let mut p = *z;
@@ -151,6 +180,20 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
     let a = Point2::from((p0.coords + p1.coords + p2.coords) / 3.0);
     let size = (p2 - p0).norm().max((p1 - p0).norm()).max((p2 - p1).norm());
     let scales = [1.0, size, size, size * size, size * size, size * size];
+    let r2max = p0
+        .coords
+        .norm_squared()
+        .max(p1.coords.norm_squared())
+        .max(p2.coords.norm_squared());
+    // A sliver's area is only known from its coordinates to about 8ε·c·W/(2·area) (c the
+    // coordinates' size, W the width): no rule can do better, so the tolerance is floored
+    // there. Its share of a cell's moments is at that same rounding level.
+    let (u, v) = (p1 - p0, p2 - p0);
+    let area2 = (u.x * v.y - u.y * v.x).abs();
+    let c = [p0, p1, p2]
+        .iter()
+        .fold(0.0_f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    let rel_tol = rel_tol.max(16.0 * f64::EPSILON * c.max(1.0) * (p2.x - p0.x) / area2);
     let long = |x: f64| p0.y + (x - p0.x) * ((p2.y - p0.y) / (p2.x - p0.x));
     let mut total = [0.0; 6];
     let mut piece = |x0: f64, x1: f64, short: &dyn Fn(f64) -> f64| -> Result<()> {
@@ -168,23 +211,29 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
                 e * h2,
             ])
         };
-        // A sliver piece (a vertex almost above another) spans too few representable x for
-        // an error estimate, and holds a negligible share of the triangle.
-        let r = if x1 - x0 <= SLIVER * (p2.x - p0.x) {
-            quadrature::integrate_once(strip, x0, x1)?
-        } else {
-            quadrature::integrate(strip, x0, x1, rel_tol, scales)?
-        };
+        // The piece is a share f = width/full width of the area, so its integrals are at most
+        // f·e^{r²max/2} times the triangle's: it may have that much more relative error, which
+        // keeps a sliver's rounding noise (its height is a difference of nearly equal lines)
+        // from stalling the rule while the triangle's error stays within rel_tol.
+        let share = (x1 - x0) / (p2.x - p0.x) * (0.5 * r2max).exp();
+        let tol = (0.5 * rel_tol / share).max(rel_tol);
+        let r = quadrature::integrate(strip, x0, x1, tol, scales)?;
         for (t, v) in total.iter_mut().zip(r) {
             *t += v;
         }
         Ok(())
     };
-    if p1.x > p0.x {
+    // A piece is a share (its width / the triangle's) of the area, with weight within a
+    // factor e^{r²max/2} of the rest: one far thinner than the tolerance, or at the rounding
+    // level of the x-coordinates, is dropped, since its steep edge would only feed rounding
+    // noise to the quadrature (which then cannot converge).
+    let negligible =
+        (1e-3 * rel_tol * (-0.5 * r2max).exp()).max(64.0 * f64::EPSILON) * (p2.x - p0.x);
+    if p1.x - p0.x > negligible {
         let s = (p1.y - p0.y) / (p1.x - p0.x);
         piece(p0.x, p1.x, &|x| p0.y + (x - p0.x) * s)?;
     }
-    if p2.x > p1.x {
+    if p2.x - p1.x > negligible {
         let s = (p2.y - p1.y) / (p2.x - p1.x);
         piece(p1.x, p2.x, &|x| p1.y + (x - p1.x) * s)?;
     }
