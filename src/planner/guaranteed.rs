@@ -32,6 +32,11 @@ pub struct GuaranteedCoverageOptions {
     pub gains: MomentumGains,
     /// Speed and turn limits of the robots.
     pub tracker: TrackerLimits,
+    /// A robot closer than this to its target (region units) counts as arrived: its gradient
+    /// is taken as zero and its momentum decays. Default 0.02, a tenth of the paper
+    /// scenario's uncertainty radius: closer than that, steering only chases the estimate's
+    /// step-to-step jitter, and a unicycle chasing it drives loops on the spot.
+    pub arrival_tolerance: f64,
     /// Whether observations update the filters. Default true; false gives the odometry-only
     /// ablation, where uncertainty grows without bound.
     pub use_landmarks: bool,
@@ -52,6 +57,7 @@ impl Default for GuaranteedCoverageOptions {
             moment_tolerance: DEFAULT_REL_TOL,
             gains: MomentumGains::default(),
             tracker: TrackerLimits::default(),
+            arrival_tolerance: 0.02,
             use_landmarks: true,
             centroid_error_weight: 0.0,
             slam: SlamOptions::default(),
@@ -70,6 +76,7 @@ impl GuaranteedCoverageOptions {
         ensure_positive("arc_tolerance", self.arc_tolerance)?;
         ensure_positive("moment_tolerance", self.moment_tolerance)?;
         ensure_non_negative("centroid_error_weight", self.centroid_error_weight)?;
+        ensure_non_negative("arrival_tolerance", self.arrival_tolerance)?;
         self.gains.validate()?;
         UnicycleTracker::new(self.tracker)?;
         Ok(())
@@ -455,7 +462,13 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             let look = self.team.members[e.member].descent.lookahead(&mean);
             let gradient = look - target + bound_gradient;
             let member = &mut self.team.members[e.member];
-            let command = steer(member, &self.tracker, &gradient, input.dt)?;
+            let command = steer(
+                member,
+                &self.tracker,
+                &gradient,
+                self.options.arrival_tolerance,
+                input.dt,
+            )?;
             out.expected_cost += expected;
             out.commands.push(command);
             out.reports.push(RobotReport {

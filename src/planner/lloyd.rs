@@ -8,7 +8,7 @@ use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Team, disks, partition_sites};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{DEFAULT_REL_TOL, Density, moments_with_tolerance};
-use crate::error::{Result, ensure_positive};
+use crate::error::{Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::{ConvexPolygon, Partitioner};
 
@@ -24,6 +24,11 @@ pub struct LloydOptions {
     pub moment_tolerance: f64,
     /// Speed and turn limits of the robots.
     pub tracker: TrackerLimits,
+    /// A robot closer than this to its target (region units) counts as arrived: its gradient
+    /// is taken as zero and its momentum decays. Default 0.02, a tenth of the paper
+    /// scenario's uncertainty radius: closer than that, steering only chases the estimate's
+    /// step-to-step jitter, and a unicycle chasing it drives loops on the spot.
+    pub arrival_tolerance: f64,
     /// Whether observations update the filters (default true). The robots localise exactly as
     /// in the proposed method; Lloyd only ignores the uncertainty when partitioning.
     pub use_landmarks: bool,
@@ -37,6 +42,7 @@ impl Default for LloydOptions {
             gain: MomentumGains::default().step_size,
             moment_tolerance: DEFAULT_REL_TOL,
             tracker: TrackerLimits::default(),
+            arrival_tolerance: 0.02,
             use_landmarks: true,
             slam: SlamOptions::default(),
         }
@@ -93,6 +99,7 @@ impl<D: Density> Lloyd<D> {
     ) -> Result<Self> {
         ensure_positive("gain", options.gain)?;
         ensure_positive("moment_tolerance", options.moment_tolerance)?;
+        ensure_non_negative("arrival_tolerance", options.arrival_tolerance)?;
         let tracker = UnicycleTracker::new(options.tracker)?;
         Ok(Self {
             region,
@@ -172,7 +179,13 @@ impl<D: Density> Planner for Lloyd<D> {
             let centroid = m.centroid();
             let target = centroid.unwrap_or(mean);
             let member = &mut self.team.members[e.member];
-            let command = steer(member, &self.tracker, &(mean - target), input.dt)?;
+            let command = steer(
+                member,
+                &self.tracker,
+                &(mean - target),
+                self.options.arrival_tolerance,
+                input.dt,
+            )?;
             out.expected_cost += cost;
             out.commands.push(command);
             out.reports.push(RobotReport {

@@ -193,6 +193,8 @@ pub struct PlannerSpec {
     pub use_landmarks: bool,
     /// Weight of the Proposition 1 term. Default 0.
     pub centroid_error_weight: f64,
+    /// Distance to the target under which a robot counts as arrived, m. Default 0.02.
+    pub arrival_tolerance: f64,
 }
 
 impl Default for Scenario {
@@ -287,6 +289,7 @@ impl Default for PlannerSpec {
             max_turn_rate: 2.0,
             use_landmarks: true,
             centroid_error_weight: 0.0,
+            arrival_tolerance: 0.02,
         }
     }
 }
@@ -397,6 +400,7 @@ impl Scenario {
         positive("planner.max_speed", p.max_speed)?;
         positive("planner.max_turn_rate", p.max_turn_rate)?;
         non_negative("planner.centroid_error_weight", p.centroid_error_weight)?;
+        non_negative("planner.arrival_tolerance", p.arrival_tolerance)?;
         let region = self.region()?;
         for (k, q) in self.initial_poses()?.iter().enumerate() {
             if !region.contains(&Point2::new(q.x, q.y)) {
@@ -617,6 +621,7 @@ impl Scenario {
                 ..MomentumGains::default()
             },
             tracker: self.tracker(),
+            arrival_tolerance: p.arrival_tolerance,
             use_landmarks: p.use_landmarks,
             centroid_error_weight: p.centroid_error_weight,
             slam: self.slam_options(),
@@ -634,6 +639,7 @@ impl Scenario {
         let options = LloydOptions {
             gain: self.planner.step_size,
             tracker: self.tracker(),
+            arrival_tolerance: self.planner.arrival_tolerance,
             use_landmarks: self.planner.use_landmarks,
             slam: self.slam_options(),
             ..LloydOptions::default()
