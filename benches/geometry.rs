@@ -1,6 +1,8 @@
 //! Partition timings: V, gV, dgV (and gV+dgV from one search) for N = 10 … 10,000 robots at
 //! unit mean spacing (a √N × √N square), radii 5–15 % of the spacing, tolerance 10⁻³; and our
-//! bounded Voronoi against geo's Voronoi clipped to the same square.
+//! bounded Voronoi against geo's Voronoi clipped to the same square; and the planner's step
+//! (gV + dgV of the whole team, reused buffers) for 8 … 1,000 robots in a 10 × 10 square with
+//! radii 0.1–0.3.
 
 use std::hint::black_box;
 
@@ -25,6 +27,38 @@ fn scenario(n: usize) -> (ConvexPolygon, Vec<Disk>) {
         })
         .collect();
     (region, disks)
+}
+
+/// The planner's case: `n` robots in a fixed 10 × 10 square, uncertainty radii 0.1–0.3.
+fn planner_scenario(n: usize) -> (ConvexPolygon, Vec<Disk>) {
+    let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
+        .expect("valid square");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(1_000 + n as u64);
+    let disks = (0..n)
+        .map(|_| {
+            let c = Point2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0));
+            Disk::new(c, rng.random_range(0.1..0.3)).expect("valid disk")
+        })
+        .collect();
+    (region, disks)
+}
+
+fn planner_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("planner_step");
+    group.sample_size(10);
+    for n in [8, 100, 1_000] {
+        let (region, disks) = planner_scenario(n);
+        let mut p = Partitioner::new();
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        group.bench_with_input(BenchmarkId::new("gv_and_dgv_reused", n), &n, |b, _| {
+            b.iter(|| {
+                p.guaranteed_and_dual_cells_into(&region, &disks, TOLERANCE, &mut gv, &mut dgv)
+                    .expect("ok");
+                black_box((&gv, &dgv));
+            })
+        });
+    }
+    group.finish();
 }
 
 fn partitions(c: &mut Criterion) {
@@ -97,5 +131,5 @@ fn against_geo(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, partitions, against_geo);
+criterion_group!(benches, partitions, against_geo, planner_step);
 criterion_main!(benches);

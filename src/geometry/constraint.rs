@@ -31,16 +31,29 @@ pub(crate) struct Branch {
 }
 
 impl Branch {
-    /// The hyperbolic parameter of a point on (or next to) the branch.
-    pub(crate) fn parameter(&self, q: &Point2<f64>) -> f64 {
+    /// $\sinh t$ for the parameter $t$ of a point on (or next to) the branch: its $y / b$.
+    pub(crate) fn sinh_parameter(&self, q: &Point2<f64>) -> f64 {
         let w = Vector2::new(-self.axis.y, self.axis.x);
-        ((q - self.mid).dot(&w) / self.b).asinh()
+        (q - self.mid).dot(&w) / self.b
+    }
+
+    /// The hyperbolic parameter of a point on (or next to) the branch.
+    #[cfg(test)]
+    pub(crate) fn parameter(&self, q: &Point2<f64>) -> f64 {
+        self.sinh_parameter(q).asinh()
     }
 
     /// The point of the branch with parameter `t`.
+    #[cfg(test)]
     pub(crate) fn point(&self, t: f64) -> Point2<f64> {
+        self.point_from(t.cosh(), t.sinh())
+    }
+
+    /// The point of the branch whose parameter has hyperbolic cosine `ch` and sine `sh`.
+    #[inline]
+    pub(crate) fn point_from(&self, ch: f64, sh: f64) -> Point2<f64> {
         let w = Vector2::new(-self.axis.y, self.axis.x);
-        self.mid + self.axis * (self.side * self.a * t.cosh()) + w * (self.b * t.sinh())
+        self.mid + self.axis * (self.side * self.a * ch) + w * (self.b * sh)
     }
 }
 
@@ -115,9 +128,29 @@ impl Constraint {
         }
     }
 
-    /// Angles where `self` and `other` give the same radius: the solutions of
-    /// $A\cos\theta + B\sin\theta = C$ with $(A, B) = \kappa_k v_l - \kappa_l v_k$ and
-    /// $C = \kappa_l\sigma_k - \kappa_k\sigma_l$ (some may be spurious, with both radii negative).
+    /// Unit directions where `self` and `other` give the same radius: the unit solutions of
+    /// $\omega\cdot(A, B) = C$ with $(A, B) = \kappa_k v_l - \kappa_l v_k$ and
+    /// $C = \kappa_l\sigma_k - \kappa_k\sigma_l$ (some may be spurious, with both radii
+    /// negative). With $u = (A, B)/|(A, B)|$ and $\cos h = C / |(A, B)|$ they are $u$ turned by
+    /// $\mp h$, clockwise one first: no trigonometric call.
+    #[inline]
+    pub(crate) fn crossing_directions(&self, other: &Self) -> Option<[Vector2<f64>; 2]> {
+        let ab = other.v * self.kappa - self.v * other.kappa;
+        let c = other.kappa * self.sigma - self.kappa * other.sigma;
+        let r = ab.norm();
+        if r == 0.0 || c.abs() > r {
+            return None;
+        }
+        let u = ab / r;
+        let perp = Vector2::new(-u.y, u.x);
+        let cos = c / r;
+        let sin = ((1.0 - cos) * (1.0 + cos)).sqrt();
+        Some([u * cos - perp * sin, u * cos + perp * sin])
+    }
+
+    /// The angles of [`crossing_directions`](Self::crossing_directions), as
+    /// $\varphi \mp \arccos(C / |(A, B)|)$ with $\varphi$ the angle of $(A, B)$.
+    #[cfg(test)]
     pub(crate) fn crossings(&self, other: &Self) -> Option<[f64; 2]> {
         let ab = other.v * self.kappa - self.v * other.kappa;
         let c = other.kappa * self.sigma - self.kappa * other.sigma;
@@ -184,5 +217,33 @@ mod tests {
             }
         }
         assert_eq!(real, 2);
+    }
+
+    #[test]
+    fn crossing_directions_are_unit_and_match_the_angles() {
+        let c = Point2::new(0.2, 0.1);
+        let e = Constraint::edge(&c, &Point2::new(0.9, -3.0), &Point2::new(0.9, 3.0));
+        let g = Constraint::guaranteed(&c, 0.1, &Point2::new(1.5, 0.6), 0.2).unwrap();
+        let dg = Constraint::dual(&c, 0.1, &Point2::new(0.4, 1.3), 0.3).unwrap();
+        for (p, q) in [(&e, &g), (&g, &dg), (&dg, &e)] {
+            let (Some(angles), Some(dirs)) = (p.crossings(q), p.crossing_directions(q)) else {
+                panic!("these pairs cross");
+            };
+            for (t, w) in angles.into_iter().zip(dirs) {
+                assert!((w.norm() - 1.0).abs() < 1e-14);
+                assert!((w - dir(t)).norm() < 1e-12);
+                // Where both bounds are finite they agree.
+                let (a, b) = (p.rho(&w), q.rho(&w));
+                if a.is_finite() && b.is_finite() {
+                    assert!((a - b).abs() < 1e-9 * a.max(1.0));
+                }
+            }
+        }
+        // A gV branch lies strictly inside its dgV twin: no crossing.
+        let g2 = Constraint::guaranteed(&c, 0.1, &Point2::new(0.4, 1.3), 0.3).unwrap();
+        assert!(g2.crossing_directions(&dg).is_none_or(|dirs| {
+            dirs.iter()
+                .all(|w| !(g2.rho(w).is_finite() && dg.rho(w).is_finite()))
+        }));
     }
 }

@@ -2,14 +2,15 @@
 //! about one centre, and its conversion to a polygon.
 //!
 //! The envelope is a list of angular pieces, each owned by one constraint. Inserting a
-//! constraint splits the pieces it undercuts at the exact crossing angles (closed form, see
-//! [`Constraint::crossings`]) and reassigns the sub-pieces where it is lower, tested at their
+//! constraint splits the pieces it undercuts at the exact crossing directions (closed form, see
+//! [`Constraint::crossing_directions`]) and reassigns the sub-pieces where it is lower, tested at their
 //! mid-angles. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled by
 //! bisection in the hyperbola's own parameter $t$: on $x = a\cosh t$, $y = b\sinh t$ the point
 //! of an arc farthest from its chord is the one at the mid-parameter, so the sagitta of each
-//! chord is computed exactly and kept at or below the tolerance.
+//! chord is computed exactly and kept at or below the tolerance. The mid-parameter points come
+//! from the ends by the addition formulas of $\cosh$ and $\sinh$ (one square root per level).
 
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Point2, Vector2};
 
@@ -20,21 +21,31 @@ use super::polygon::{ConvexPolygon, cross};
 const MAX_DEPTH: u32 = 40;
 
 /// A reusable lower envelope about one centre.
+///
+/// Breakpoints are kept both as angles (for ordering) and as unit directions (for every
+/// evaluation), so that inserting a constraint costs no trigonometric call except one
+/// `atan2` per crossing that falls inside a piece.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Envelope {
     center: Point2<f64>,
     constraints: Vec<Constraint>,
     /// Start angle of each piece; piece k ends where piece k+1 starts, the last at `end`.
     theta: Vec<f64>,
+    /// Unit direction of each start angle.
+    dirs: Vec<Vector2<f64>>,
     owner: Vec<usize>,
     /// Envelope radius at each piece's start angle.
     radius: Vec<f64>,
     end: f64,
+    end_dir: Vector2<f64>,
     end_radius: f64,
+    /// The largest of `radius` and `end_radius`.
+    max_radius: f64,
     /// Whether the pieces go once round the centre (centre inside the region) or span an
     /// angle of at most π (centre on the region's boundary, which then joins the polygon).
     closed: bool,
     scratch_theta: Vec<f64>,
+    scratch_dirs: Vec<Vector2<f64>>,
     scratch_owner: Vec<usize>,
 }
 
@@ -44,6 +55,10 @@ fn dir(t: f64) -> Vector2<f64> {
     Vector2::new(c, s)
 }
 
+/// Sub-pieces narrower than this (radians) take their test direction from the sum of their
+/// end directions, which is then far from zero; wider ones from the mid-angle.
+const NARROW: f64 = 3.0;
+
 impl Envelope {
     /// Resets the envelope to the region seen from `center`, which must lie in the region;
     /// edges closer than `boundary_eps` to it count as passing through it.
@@ -51,6 +66,7 @@ impl Envelope {
         self.center = center;
         self.constraints.clear();
         self.theta.clear();
+        self.dirs.clear();
         self.owner.clear();
         let v = region.vertices();
         let n = v.len();
@@ -62,12 +78,18 @@ impl Envelope {
         // First edge of the visible chain: one whose predecessor passes through the centre.
         let first = (0..n).find(|&k| !on_edge(k) && on_edge((k + n - 1) % n));
         let angle = |p: &Point2<f64>| (p.y - center.y).atan2(p.x - center.x);
+        // Vertices used here are never the centre (their edges would pass through it).
+        let unit = |p: &Point2<f64>| {
+            let u = p - center;
+            u / u.norm()
+        };
         match first {
             None => {
                 self.closed = true;
                 let mut prev = angle(&v[0]);
                 for k in 0..n {
                     self.theta.push(prev);
+                    self.dirs.push(unit(&v[k]));
                     self.owner.push(k);
                     let mut next = angle(&v[(k + 1) % n]);
                     while next <= prev {
@@ -76,6 +98,7 @@ impl Envelope {
                     prev = next;
                 }
                 self.end = self.theta[0] + TAU;
+                self.end_dir = self.dirs[0];
             }
             Some(first) => {
                 self.closed = false;
@@ -83,6 +106,7 @@ impl Envelope {
                 let mut k = first;
                 while !on_edge(k) {
                     self.theta.push(prev);
+                    self.dirs.push(unit(&v[k]));
                     self.owner.push(k);
                     let mut next = angle(&v[(k + 1) % n]);
                     while next <= prev {
@@ -92,6 +116,7 @@ impl Envelope {
                     k = (k + 1) % n;
                 }
                 self.end = prev;
+                self.end_dir = unit(&v[k]);
             }
         }
         self.update_radii();
@@ -100,23 +125,27 @@ impl Envelope {
     fn update_radii(&mut self) {
         self.radius.clear();
         let m = self.theta.len();
+        let mut max = 0.0_f64;
         for k in 0..m {
-            let w = dir(self.theta[k]);
-            let here = self.constraints[self.owner[k]].rho(&w);
+            let w = &self.dirs[k];
+            let here = self.constraints[self.owner[k]].rho(w);
             let before = if k > 0 {
-                self.constraints[self.owner[k - 1]].rho(&w)
+                self.constraints[self.owner[k - 1]].rho(w)
             } else if self.closed {
-                self.constraints[self.owner[m - 1]].rho(&w)
+                self.constraints[self.owner[m - 1]].rho(w)
             } else {
                 f64::INFINITY
             };
-            self.radius.push(here.min(before));
+            let r = here.min(before);
+            max = max.max(r);
+            self.radius.push(r);
         }
-        let w = dir(self.end);
-        self.end_radius = self.constraints[self.owner[m - 1]].rho(&w);
+        let w = &self.end_dir;
+        self.end_radius = self.constraints[self.owner[m - 1]].rho(w);
         if self.closed {
-            self.end_radius = self.end_radius.min(self.constraints[self.owner[0]].rho(&w));
+            self.end_radius = self.end_radius.min(self.constraints[self.owner[0]].rho(w));
         }
+        self.max_radius = max.max(self.end_radius);
     }
 
     /// The largest radius of the envelope: the farthest point of the cell from the centre.
@@ -124,7 +153,7 @@ impl Envelope {
     /// Along each piece the radius is largest at an end (the denominator $\omega\cdot v+\sigma$
     /// has one maximum, at the direction of $v$), so the maximum over breakpoints is exact.
     pub(crate) fn max_radius(&self) -> f64 {
-        self.radius.iter().copied().fold(self.end_radius, f64::max)
+        self.max_radius
     }
 
     /// The centre.
@@ -134,78 +163,100 @@ impl Envelope {
 
     /// Lowers the envelope to `c` where `c` is below it.
     pub(crate) fn insert(&mut self, c: Constraint) {
-        if c.min_rho() >= self.max_radius() {
+        if c.min_rho() >= self.max_radius {
             return;
         }
         let id = self.constraints.len();
-        self.constraints.push(c);
         let m = self.theta.len();
         self.scratch_theta.clear();
+        self.scratch_dirs.clear();
         self.scratch_owner.clear();
+        let mut out = Pieces {
+            theta: &mut self.scratch_theta,
+            dirs: &mut self.scratch_dirs,
+            owner: &mut self.scratch_owner,
+        };
         let mut changed = false;
         for k in 0..m {
-            let alpha = self.theta[k];
-            let (beta, r_beta) = if k + 1 < m {
-                (self.theta[k + 1], self.radius[k + 1])
+            let (alpha, ua) = (self.theta[k], self.dirs[k]);
+            let (beta, ub, r_beta) = if k + 1 < m {
+                (self.theta[k + 1], self.dirs[k + 1], self.radius[k + 1])
             } else {
-                (self.end, self.end_radius)
+                (self.end, self.end_dir, self.end_radius)
             };
             let o = self.owner[k];
             if c.min_rho() >= self.radius[k].max(r_beta) {
-                push_piece(&mut self.scratch_theta, &mut self.scratch_owner, alpha, o);
+                out.push(alpha, ua, o);
                 continue;
             }
             let other = &self.constraints[o];
-            let mut cuts = [alpha, beta, beta, beta];
+            let mut cuts = [(alpha, ua), (beta, ub), (beta, ub), (beta, ub)];
             let mut n_cuts = 1;
-            if let Some(roots) = c.crossings(other) {
-                for r in roots {
-                    let t = alpha + (r - alpha).rem_euclid(TAU);
-                    if t > alpha && t < beta {
-                        cuts[n_cuts] = t;
+            if let Some(roots) = c.crossing_directions(other) {
+                // A piece narrower than a half-turn holds a direction iff it lies strictly
+                // left of the start and right of the end: no angle needed to reject it.
+                let narrow = beta - alpha < PI;
+                for w in roots {
+                    if narrow && !(cross(&ua, &w) > 0.0 && cross(&w, &ub) > 0.0) {
+                        continue;
+                    }
+                    let mut t = w.y.atan2(w.x);
+                    while t <= alpha {
+                        t += TAU;
+                    }
+                    while t > alpha + TAU {
+                        t -= TAU;
+                    }
+                    if t < beta {
+                        cuts[n_cuts] = (t, w);
                         n_cuts += 1;
                     }
                 }
             }
-            if n_cuts == 3 && cuts[1] > cuts[2] {
+            if n_cuts == 3 && cuts[1].0 > cuts[2].0 {
                 cuts.swap(1, 2);
             }
-            cuts[n_cuts] = beta;
+            cuts[n_cuts] = (beta, ub);
             for s in 0..n_cuts {
-                let mid = dir(0.5 * (cuts[s] + cuts[s + 1]));
+                let ((t0, u0), (t1, u1)) = (cuts[s], cuts[s + 1]);
+                let mid = if t1 - t0 < NARROW {
+                    let sum = u0 + u1;
+                    sum / sum.norm()
+                } else {
+                    dir(0.5 * (t0 + t1))
+                };
                 let who = if c.rho(&mid) < other.rho(&mid) {
                     changed = true;
                     id
                 } else {
                     o
                 };
-                push_piece(
-                    &mut self.scratch_theta,
-                    &mut self.scratch_owner,
-                    cuts[s],
-                    who,
-                );
+                out.push(t0, u0, who);
             }
         }
         if !changed {
-            self.constraints.pop();
             return;
         }
+        self.constraints.push(c);
         std::mem::swap(&mut self.theta, &mut self.scratch_theta);
+        std::mem::swap(&mut self.dirs, &mut self.scratch_dirs);
         std::mem::swap(&mut self.owner, &mut self.scratch_owner);
         let last = self.owner.len() - 1;
         if self.closed && last > 0 && self.owner[last] == self.owner[0] {
             // The first and last pieces wrap round into one.
             self.theta[0] = self.theta[last] - TAU;
+            self.dirs[0] = self.dirs[last];
             self.end = self.theta[0] + TAU;
+            self.end_dir = self.dirs[0];
             self.theta.pop();
+            self.dirs.pop();
             self.owner.pop();
         }
         self.update_radii();
     }
 
-    fn point_at(&self, theta: f64, radius: f64) -> Point2<f64> {
-        self.center + dir(theta) * radius
+    fn point_at(&self, w: &Vector2<f64>, radius: f64) -> Point2<f64> {
+        self.center + w * radius
     }
 
     /// Writes the boundary, counter-clockwise, into `out`: exact breakpoints, and curved
@@ -217,20 +268,25 @@ impl Envelope {
         }
         let m = self.theta.len();
         for k in 0..m {
-            let start = self.point_at(self.theta[k], self.radius[k]);
+            let start = self.point_at(&self.dirs[k], self.radius[k]);
             out.push(start);
             if let Some(branch) = self.constraints[self.owner[k]].branch() {
                 let end = if k + 1 < m {
-                    self.point_at(self.theta[k + 1], self.radius[k + 1])
+                    self.point_at(&self.dirs[k + 1], self.radius[k + 1])
                 } else {
-                    self.point_at(self.end, self.end_radius)
+                    self.point_at(&self.end_dir, self.end_radius)
                 };
-                let (t0, t1) = (branch.parameter(&start), branch.parameter(&end));
-                self.sample(branch, (t0, start), (t1, end), tolerance, 0, out);
+                let (s0, s1) = (branch.sinh_parameter(&start), branch.sinh_parameter(&end));
+                let cosh_half = (0.5 * (s1.asinh() - s0.asinh())).cosh();
+                let ends = (
+                    ((1.0 + s0 * s0).sqrt(), s0, start),
+                    ((1.0 + s1 * s1).sqrt(), s1, end),
+                );
+                self.sample(branch, ends, cosh_half, tolerance, 0, out);
             }
         }
         if !self.closed {
-            out.push(self.point_at(self.end, self.end_radius));
+            out.push(self.point_at(&self.end_dir, self.end_radius));
         }
         // Drop repeats (pieces of zero length, a centre at a region vertex).
         let scale = 1e-13 * self.max_radius();
@@ -240,18 +296,25 @@ impl Envelope {
         }
     }
 
-    /// Appends the interior sample points of the arc from `p0` to `p1` (ends excluded).
+    /// Appends the interior sample points of the arc between two points of `branch` (ends
+    /// excluded), each given as $(\cosh t, \sinh t, p)$; `cosh_half` is $\cosh((t_1-t_0)/2)$.
+    ///
+    /// The mid-parameter point needs no exponential: $\cosh t_m = (\cosh t_0 + \cosh t_1) /
+    /// (2\cosh\frac{t_1-t_0}{2})$, likewise for $\sinh$, and the halves' $\cosh$ of half
+    /// their width is $\sqrt{(1 + \cosh\frac{t_1-t_0}{2})/2}$.
+    #[allow(clippy::type_complexity)]
     fn sample(
         &self,
         branch: &super::constraint::Branch,
-        (t0, p0): (f64, Point2<f64>),
-        (t1, p1): (f64, Point2<f64>),
+        ((c0, s0, p0), (c1, s1, p1)): ((f64, f64, Point2<f64>), (f64, f64, Point2<f64>)),
+        cosh_half: f64,
         tolerance: f64,
         depth: u32,
         out: &mut Vec<Point2<f64>>,
     ) {
-        let tm = 0.5 * (t0 + t1);
-        let pm = branch.point(tm);
+        let k = 0.5 / cosh_half;
+        let (cm, sm) = ((c0 + c1) * k, (s0 + s1) * k);
+        let pm = branch.point_from(cm, sm);
         let chord = p1 - p0;
         let len = chord.norm();
         let sagitta = if len > 0.0 {
@@ -266,9 +329,25 @@ impl Envelope {
         if (sagitta <= tolerance && narrow) || depth >= MAX_DEPTH {
             return;
         }
-        self.sample(branch, (t0, p0), (tm, pm), tolerance, depth + 1, out);
+        let cosh_quarter = (0.5 * (1.0 + cosh_half)).sqrt();
+        let m = (cm, sm, pm);
+        self.sample(
+            branch,
+            ((c0, s0, p0), m),
+            cosh_quarter,
+            tolerance,
+            depth + 1,
+            out,
+        );
         out.push(pm);
-        self.sample(branch, (tm, pm), (t1, p1), tolerance, depth + 1, out);
+        self.sample(
+            branch,
+            (m, (c1, s1, p1)),
+            cosh_quarter,
+            tolerance,
+            depth + 1,
+            out,
+        );
     }
 
     /// The envelope radius along angle `theta` (for tests).
@@ -282,10 +361,22 @@ impl Envelope {
     }
 }
 
-fn push_piece(theta: &mut Vec<f64>, owner: &mut Vec<usize>, t: f64, who: usize) {
-    if owner.last() != Some(&who) {
-        theta.push(t);
-        owner.push(who);
+/// The pieces being built by [`Envelope::insert`].
+struct Pieces<'a> {
+    theta: &'a mut Vec<f64>,
+    dirs: &'a mut Vec<Vector2<f64>>,
+    owner: &'a mut Vec<usize>,
+}
+
+impl Pieces<'_> {
+    /// Starts a piece of `who` at angle `t` (direction `w`), unless `who` owns the last one.
+    #[inline]
+    fn push(&mut self, t: f64, w: Vector2<f64>, who: usize) {
+        if self.owner.last() != Some(&who) {
+            self.theta.push(t);
+            self.dirs.push(w);
+            self.owner.push(who);
+        }
     }
 }
 

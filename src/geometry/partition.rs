@@ -47,9 +47,11 @@
 //! [`ConvexPolygon::project`]. A centre on the boundary is handled exactly (the cell then has
 //! the centre as a vertex).
 
+use std::ops::ControlFlow;
+
 use nalgebra::Point2;
-use rstar::RTree;
 use rstar::primitives::GeomWithData;
+use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
@@ -130,7 +132,9 @@ fn check_team(
         return Err(Error::EmptyTeam);
     }
     for (index, c) in centers.clone().enumerate() {
-        ensure_finite_point(format!("robot {index} centre"), &c)?;
+        if !(c.x.is_finite() && c.y.is_finite()) {
+            ensure_finite_point(format!("robot {index} centre"), &c)?;
+        }
         if region.signed_distance_inside(&c) < -boundary_eps(region) {
             return Err(Error::OutsideRegion {
                 index,
@@ -183,6 +187,24 @@ fn point_tree(centers: impl Iterator<Item = Point2<f64>>) -> RTree<IndexedPoint>
     )
 }
 
+/// Sorts (distance, index) pairs by distance, ties by index: one order for every caller.
+fn sort_nearest_first(pairs: &mut [(f64, usize)]) {
+    pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+}
+
+/// State of one robot's envelope build, between [`Partitioner::start`] and its feeds.
+#[derive(Debug, Clone, Copy)]
+struct Build {
+    i: usize,
+    ci: Point2<f64>,
+    ri: f64,
+    r_max: f64,
+    prune: bool,
+    gv_on: bool,
+    dgv_on: bool,
+    gv_empty: bool,
+}
+
 fn zero_disks(sites: &[Point2<f64>]) -> Result<Vec<Disk>> {
     sites.iter().map(|&c| Disk::new(c, 0.0)).collect()
 }
@@ -219,50 +241,161 @@ impl Partitioner {
         wanted: Wanted,
         prune: bool,
     ) -> Result<bool> {
+        let mut build = self.start(region, disks, i, r_max, wanted, prune);
+        for (j, d) in neighbours {
+            if !self.feed(&mut build, disks, j, d)? {
+                break;
+            }
+        }
+        Ok(build.gv_empty)
+    }
+
+    /// Resets the requested envelopes to the region about robot `i`'s centre.
+    fn start(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        i: usize,
+        r_max: f64,
+        wanted: Wanted,
+        prune: bool,
+    ) -> Build {
         let eps = boundary_eps(region);
         let ci = disks[i].center();
-        let ri = disks[i].radius();
         if wanted.gv {
             self.gv.reset(region, ci, eps);
         }
         if wanted.dgv {
             self.dgv.reset(region, ci, eps);
         }
-        let (mut gv_on, mut dgv_on, mut gv_empty) = (wanted.gv, wanted.dgv, false);
-        for (j, d) in neighbours {
-            if j == i {
-                continue;
+        Build {
+            i,
+            ci,
+            ri: disks[i].radius(),
+            r_max,
+            prune,
+            gv_on: wanted.gv,
+            dgv_on: wanted.dgv,
+            gv_empty: false,
+        }
+    }
+
+    /// Inserts robot `j`, at distance `d` from the centre; neighbours must come nearest
+    /// first. Returns `false` once no robot at distance `d` or more can change the cells.
+    fn feed(&mut self, b: &mut Build, disks: &[Disk], j: usize, d: f64) -> Result<bool> {
+        if j == b.i {
+            return Ok(true);
+        }
+        if d == 0.0 {
+            return Err(Error::CoincidentRobots {
+                first: b.i.min(j),
+                second: b.i.max(j),
+                x: b.ci.x,
+                y: b.ci.y,
+            });
+        }
+        if b.prune {
+            b.gv_on = b.gv_on && (d - b.ri - b.r_max) <= 2.0 * self.gv.max_radius();
+            b.dgv_on = b.dgv_on && (d + b.ri) <= 2.0 * self.dgv.max_radius();
+        }
+        if !b.gv_on && !b.dgv_on {
+            return Ok(false);
+        }
+        let (ci, ri) = (b.ci, b.ri);
+        let (cj, rj) = (disks[j].center(), disks[j].radius());
+        if b.gv_on {
+            match Constraint::guaranteed(&ci, ri, &cj, rj) {
+                Some(c) => self.gv.insert(c),
+                None => {
+                    b.gv_empty = true;
+                    b.gv_on = false;
+                }
             }
-            if d == 0.0 {
-                return Err(Error::CoincidentRobots {
-                    first: i.min(j),
-                    second: i.max(j),
-                    x: ci.x,
-                    y: ci.y,
-                });
-            }
-            if prune {
-                gv_on = gv_on && (d - ri - r_max) <= 2.0 * self.gv.max_radius();
-                dgv_on = dgv_on && (d + ri) <= 2.0 * self.dgv.max_radius();
-            }
-            if !gv_on && !dgv_on {
-                break;
-            }
-            let (cj, rj) = (disks[j].center(), disks[j].radius());
-            if gv_on {
-                match Constraint::guaranteed(&ci, ri, &cj, rj) {
-                    Some(c) => self.gv.insert(c),
-                    None => {
-                        gv_empty = true;
-                        gv_on = false;
+        }
+        if b.dgv_on
+            && let Some(c) = Constraint::dual(&ci, ri, &cj, rj)
+        {
+            self.dgv.insert(c);
+        }
+        Ok(true)
+    }
+
+    /// A distance beyond which [`feed`](Self::feed) accepts no robot now (nor later: the
+    /// envelopes only shrink), with a relative margin over its own tests' rounding.
+    fn reach(&self, b: &Build) -> f64 {
+        let mut reach = f64::NEG_INFINITY;
+        if b.gv_on {
+            reach = reach.max(2.0 * self.gv.max_radius() + b.ri + b.r_max);
+        }
+        if b.dgv_on {
+            reach = reach.max(2.0 * self.dgv.max_radius() - b.ri);
+        }
+        reach * (1.0 + 1e-9) + 1e-300
+    }
+
+    /// Feeds robot `i`'s neighbours from the team's R-tree, nearest first (ties by index, as
+    /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
+    ///
+    /// Two range queries replace a nearest-neighbour walk: the robots within `guess` in
+    /// order, then, if the envelopes still reach farther, those out to the current
+    /// [`reach`](Self::reach), beyond which nothing can be accepted any more.
+    fn feed_from_tree(
+        &mut self,
+        b: &mut Build,
+        disks: &[Disk],
+        tree: &RTree<IndexedPoint>,
+        guess: f64,
+    ) -> Result<()> {
+        let mut inner = 0.0;
+        let mut outer = guess;
+        loop {
+            self.collect_between(disks, tree, b.ci, inner, outer);
+            let order = std::mem::take(&mut self.by_distance);
+            let mut go_on = true;
+            for &(d, j) in &order {
+                match self.feed(b, disks, j, d) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        go_on = false;
+                        break;
+                    }
+                    Err(e) => {
+                        self.by_distance = order;
+                        return Err(e);
                     }
                 }
             }
-            if dgv_on && let Some(c) = Constraint::dual(&ci, ri, &cj, rj) {
-                self.dgv.insert(c);
+            self.by_distance = order;
+            let reach = self.reach(b);
+            if !go_on || reach <= outer {
+                return Ok(());
             }
+            (inner, outer) = (outer, reach);
         }
-        Ok(gv_empty)
+    }
+
+    /// Fills `by_distance` with the robots at distance in `(inner, outer]` from `c`, sorted
+    /// by (distance, index).
+    fn collect_between(
+        &mut self,
+        disks: &[Disk],
+        tree: &RTree<IndexedPoint>,
+        c: Point2<f64>,
+        inner: f64,
+        outer: f64,
+    ) {
+        self.by_distance.clear();
+        let found = &mut self.by_distance;
+        let window = AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
+        let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
+            let j = p.data;
+            let d = (disks[j].center() - c).norm();
+            if d > inner && d <= outer {
+                found.push((d, j));
+            }
+            ControlFlow::Continue(())
+        });
+        sort_nearest_first(found);
     }
 
     /// Fills `by_distance` with every other robot, nearest first.
@@ -276,8 +409,7 @@ impl Partitioner {
                 .filter(|&(j, _)| j != i)
                 .map(|(j, d)| ((d.center() - ci).norm(), j)),
         );
-        self.by_distance
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        sort_nearest_first(&mut self.by_distance);
     }
 
     /// Writes the requested cells of robot `i` after [`build`](Self::build).
@@ -406,13 +538,14 @@ impl Partitioner {
         if wanted.dgv {
             dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
         }
+        // First range-query radius: a few mean spacings, plus the radii the bounds add.
+        let spacing = (region.area() / n as f64).sqrt();
+        let guess = 3.0 * spacing + 2.0 * r_max;
         for i in 0..n {
-            let c = disks[i].center();
-            let neighbours = tree
-                .nearest_neighbor_iter_with_distance_2([c.x, c.y])
-                .map(|(p, d2)| (p.data, d2.sqrt()));
+            let mut build = self.start(region, disks, i, r_max, wanted, true);
             // Inputs were checked, so this cannot fail; the outputs are complete either way.
-            let gv_empty = self.build(region, disks, i, r_max, neighbours, wanted)?;
+            self.feed_from_tree(&mut build, disks, &tree, guess)?;
+            let gv_empty = build.gv_empty;
             if wanted.gv {
                 self.emit(CellKind::Guaranteed, gv_empty, tolerance, &mut gv[i]);
             }
