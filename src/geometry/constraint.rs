@@ -15,6 +15,8 @@ pub(crate) struct Constraint {
     sigma: f64,
     /// Closest approach to the centre, $\kappa / (|v| + \sigma)$.
     min_rho: f64,
+    /// The direction of that approach, $v / |v|$.
+    closest: Vector2<f64>,
     /// The hyperbola carrying a curved constraint, for sampling; `None` for a straight line.
     branch: Option<Branch>,
 }
@@ -59,12 +61,13 @@ impl Branch {
 
 impl Constraint {
     fn new(kappa: f64, v: Vector2<f64>, sigma: f64, branch: Option<Branch>) -> Self {
-        let min_rho = kappa / (v.norm() + sigma);
+        let norm = v.norm();
         Self {
             kappa,
             v,
             sigma,
-            min_rho,
+            min_rho: kappa / (norm + sigma),
+            closest: v / norm,
             branch,
         }
     }
@@ -110,6 +113,11 @@ impl Constraint {
     /// Closest approach of the curve to the centre.
     pub(crate) fn min_rho(&self) -> f64 {
         self.min_rho
+    }
+
+    /// The unit direction of closest approach; the radius grows with the angle from it.
+    pub(crate) fn closest_direction(&self) -> &Vector2<f64> {
+        &self.closest
     }
 
     /// The hyperbola of a curved constraint.

@@ -47,6 +47,8 @@ pub(crate) struct Envelope {
     scratch_theta: Vec<f64>,
     scratch_dirs: Vec<Vector2<f64>>,
     scratch_owner: Vec<usize>,
+    scratch_radius: Vec<f64>,
+    edits: Vec<Edit>,
 }
 
 #[inline]
@@ -124,21 +126,29 @@ impl Envelope {
 
     fn update_radii(&mut self) {
         self.radius.clear();
+        self.radius.resize(self.theta.len(), f64::NAN);
+        self.fill_radii();
+    }
+
+    /// Evaluates the radius at every breakpoint marked NaN, and at the end; updates the
+    /// maximum.
+    fn fill_radii(&mut self) {
         let m = self.theta.len();
         let mut max = 0.0_f64;
         for k in 0..m {
-            let w = &self.dirs[k];
-            let here = self.constraints[self.owner[k]].rho(w);
-            let before = if k > 0 {
-                self.constraints[self.owner[k - 1]].rho(w)
-            } else if self.closed {
-                self.constraints[self.owner[m - 1]].rho(w)
-            } else {
-                f64::INFINITY
-            };
-            let r = here.min(before);
-            max = max.max(r);
-            self.radius.push(r);
+            if self.radius[k].is_nan() {
+                let w = &self.dirs[k];
+                let here = self.constraints[self.owner[k]].rho(w);
+                let before = if k > 0 {
+                    self.constraints[self.owner[k - 1]].rho(w)
+                } else if self.closed {
+                    self.constraints[self.owner[m - 1]].rho(w)
+                } else {
+                    f64::INFINITY
+                };
+                self.radius[k] = here.min(before);
+            }
+            max = max.max(self.radius[k]);
         }
         let w = &self.end_dir;
         self.end_radius = self.constraints[self.owner[m - 1]].rho(w);
@@ -162,21 +172,17 @@ impl Envelope {
     }
 
     /// Lowers the envelope to `c` where `c` is below it.
+    ///
+    /// A first pass finds the pieces `c` may undercut (cheap bounds reject the rest) and
+    /// splits those at the crossings; only if `c` wins somewhere does a second pass splice
+    /// the new pieces in, re-evaluating the radius only at breakpoints that changed.
     pub(crate) fn insert(&mut self, c: Constraint) {
         if c.min_rho() >= self.max_radius {
             return;
         }
         let id = self.constraints.len();
         let m = self.theta.len();
-        self.scratch_theta.clear();
-        self.scratch_dirs.clear();
-        self.scratch_owner.clear();
-        let mut out = Pieces {
-            theta: &mut self.scratch_theta,
-            dirs: &mut self.scratch_dirs,
-            owner: &mut self.scratch_owner,
-        };
-        let mut changed = false;
+        self.edits.clear();
         for k in 0..m {
             let (alpha, ua) = (self.theta[k], self.dirs[k]);
             let (beta, ub, r_beta) = if k + 1 < m {
@@ -184,20 +190,31 @@ impl Envelope {
             } else {
                 (self.end, self.end_dir, self.end_radius)
             };
-            let o = self.owner[k];
-            if c.min_rho() >= self.radius[k].max(r_beta) {
-                out.push(alpha, ua, o);
+            // On a piece the envelope is at most its larger end radius (see `max_radius`);
+            // c is at least its closest approach, or, when the direction of that approach
+            // lies outside the piece, its smaller end value (c's radius grows with the
+            // angle from that direction). Either bound clearing the envelope skips the piece.
+            let top = self.radius[k].max(r_beta);
+            if c.min_rho() >= top {
                 continue;
             }
+            // A piece narrower than a half-turn holds a direction iff it lies strictly left
+            // of the start and right of the end: no angle needed.
+            let narrow = beta - alpha < PI;
+            let holds = |w: &Vector2<f64>| cross(&ua, w) > 0.0 && cross(w, &ub) > 0.0;
+            if narrow
+                && !holds(c.closest_direction())
+                && c.rho(&ua).min(c.rho(&ub)) >= top
+            {
+                continue;
+            }
+            let o = self.owner[k];
             let other = &self.constraints[o];
             let mut cuts = [(alpha, ua), (beta, ub), (beta, ub), (beta, ub)];
             let mut n_cuts = 1;
             if let Some(roots) = c.crossing_directions(other) {
-                // A piece narrower than a half-turn holds a direction iff it lies strictly
-                // left of the start and right of the end: no angle needed to reject it.
-                let narrow = beta - alpha < PI;
                 for w in roots {
-                    if narrow && !(cross(&ua, &w) > 0.0 && cross(&w, &ub) > 0.0) {
+                    if narrow && !holds(&w) {
                         continue;
                     }
                     let mut t = w.y.atan2(w.x);
@@ -217,6 +234,12 @@ impl Envelope {
                 cuts.swap(1, 2);
             }
             cuts[n_cuts] = (beta, ub);
+            let mut edit = Edit {
+                piece: k,
+                len: 0,
+                sub: [(0.0, Vector2::zeros(), 0); 3],
+            };
+            let mut wins = false;
             for s in 0..n_cuts {
                 let ((t0, u0), (t1, u1)) = (cuts[s], cuts[s + 1]);
                 let mid = if t1 - t0 < NARROW {
@@ -226,21 +249,55 @@ impl Envelope {
                     dir(0.5 * (t0 + t1))
                 };
                 let who = if c.rho(&mid) < other.rho(&mid) {
-                    changed = true;
+                    wins = true;
                     id
                 } else {
                     o
                 };
-                out.push(t0, u0, who);
+                edit.sub[edit.len] = (t0, u0, who);
+                edit.len += 1;
+            }
+            if wins {
+                self.edits.push(edit);
             }
         }
-        if !changed {
+        if self.edits.is_empty() {
             return;
         }
         self.constraints.push(c);
+        self.splice();
+    }
+
+    /// Rebuilds the pieces with `edits` spliced in (pass two of [`insert`](Self::insert)).
+    fn splice(&mut self) {
+        let m = self.theta.len();
+        self.scratch_theta.clear();
+        self.scratch_dirs.clear();
+        self.scratch_owner.clear();
+        self.scratch_radius.clear();
+        let mut out = Pieces {
+            theta: &mut self.scratch_theta,
+            dirs: &mut self.scratch_dirs,
+            owner: &mut self.scratch_owner,
+            radius: &mut self.scratch_radius,
+        };
+        let mut edits = self.edits.iter().peekable();
+        for k in 0..m {
+            if let Some(edit) = edits.next_if(|e| e.piece == k) {
+                for &(t, w, who) in &edit.sub[..edit.len] {
+                    out.push(t, w, who, f64::NAN);
+                }
+            } else {
+                // An untouched breakpoint keeps its radius if its left neighbour did too.
+                let same_left = k > 0 && out.owner.last() == Some(&self.owner[k - 1]);
+                let r = if same_left { self.radius[k] } else { f64::NAN };
+                out.push(self.theta[k], self.dirs[k], self.owner[k], r);
+            }
+        }
         std::mem::swap(&mut self.theta, &mut self.scratch_theta);
         std::mem::swap(&mut self.dirs, &mut self.scratch_dirs);
         std::mem::swap(&mut self.owner, &mut self.scratch_owner);
+        std::mem::swap(&mut self.radius, &mut self.scratch_radius);
         let last = self.owner.len() - 1;
         if self.closed && last > 0 && self.owner[last] == self.owner[0] {
             // The first and last pieces wrap round into one.
@@ -251,8 +308,11 @@ impl Envelope {
             self.theta.pop();
             self.dirs.pop();
             self.owner.pop();
+            self.radius.pop();
         }
-        self.update_radii();
+        // The first breakpoint's left neighbour is the last piece: always re-evaluate.
+        self.radius[0] = f64::NAN;
+        self.fill_radii();
     }
 
     fn point_at(&self, w: &Vector2<f64>, radius: f64) -> Point2<f64> {
@@ -277,12 +337,9 @@ impl Envelope {
                     self.point_at(&self.end_dir, self.end_radius)
                 };
                 let (s0, s1) = (branch.sinh_parameter(&start), branch.sinh_parameter(&end));
-                let cosh_half = (0.5 * (s1.asinh() - s0.asinh())).cosh();
-                let ends = (
-                    ((1.0 + s0 * s0).sqrt(), s0, start),
-                    ((1.0 + s1 * s1).sqrt(), s1, end),
-                );
-                self.sample(branch, ends, cosh_half, tolerance, 0, out);
+                let (c0, c1) = ((1.0 + s0 * s0).sqrt(), (1.0 + s1 * s1).sqrt());
+                let ends = ((c0, s0, start), (c1, s1, end));
+                self.sample(branch, ends, cosh_half_width(c0, s0, c1, s1), tolerance, 0, out);
             }
         }
         if !self.closed {
@@ -316,17 +373,18 @@ impl Envelope {
         let (cm, sm) = ((c0 + c1) * k, (s0 + s1) * k);
         let pm = branch.point_from(cm, sm);
         let chord = p1 - p0;
-        let len = chord.norm();
-        let sagitta = if len > 0.0 {
-            cross(&chord, &(pm - p0)).abs() / len
+        let len2 = chord.norm_squared();
+        // The sagitta |chord × (pm − p0)| / |chord| against the tolerance, squared.
+        let flat = if len2 > 0.0 {
+            cross(&chord, &(pm - p0)).powi(2) <= tolerance * tolerance * len2
         } else {
-            (pm - p0).norm()
+            (pm - p0).norm_squared() <= tolerance * tolerance
         };
         // Keep each chord well under a half-turn about the centre so the polygon stays a
         // polar graph.
         let (u0, u1) = (p0 - self.center, p1 - self.center);
         let narrow = u0.dot(&u1) > 0.0;
-        if (sagitta <= tolerance && narrow) || depth >= MAX_DEPTH {
+        if (flat && narrow) || depth >= MAX_DEPTH {
             return;
         }
         let cosh_quarter = (0.5 * (1.0 + cosh_half)).sqrt();
@@ -361,23 +419,49 @@ impl Envelope {
     }
 }
 
-/// The pieces being built by [`Envelope::insert`].
+/// $\cosh\frac{t_1 - t_0}{2}$ from $\cosh t_k = c_k$, $\sinh t_k = s_k$, without a
+/// logarithm or an exponential, and without cancellation:
+/// $\cosh(t_1 - t_0) - 1 = (s_1 - s_0)^2 / (1 + \cosh(t_0 + t_1))$, where
+/// $\cosh(t_0 + t_1) = c_0 c_1 + s_0 s_1$, which for $s_0 s_1 < 0$ is evaluated as
+/// $(1 + s_0^2 + s_1^2) / (c_0 c_1 - s_0 s_1)$.
+fn cosh_half_width(c0: f64, s0: f64, c1: f64, s1: f64) -> f64 {
+    let cosh_sum = if s0 * s1 >= 0.0 {
+        c0 * c1 + s0 * s1
+    } else {
+        (1.0 + s0 * s0 + s1 * s1) / (c0 * c1 - s0 * s1)
+    };
+    let d = s1 - s0;
+    (1.0 + 0.5 * d * d / (1.0 + cosh_sum)).sqrt()
+}
+
+/// The pieces being built by [`Envelope::splice`].
 struct Pieces<'a> {
     theta: &'a mut Vec<f64>,
     dirs: &'a mut Vec<Vector2<f64>>,
     owner: &'a mut Vec<usize>,
+    radius: &'a mut Vec<f64>,
 }
 
 impl Pieces<'_> {
-    /// Starts a piece of `who` at angle `t` (direction `w`), unless `who` owns the last one.
+    /// Starts a piece of `who` at angle `t` (direction `w`, envelope radius `r` there, NaN
+    /// if unknown), unless `who` owns the last one.
     #[inline]
-    fn push(&mut self, t: f64, w: Vector2<f64>, who: usize) {
+    fn push(&mut self, t: f64, w: Vector2<f64>, who: usize, r: f64) {
         if self.owner.last() != Some(&who) {
             self.theta.push(t);
             self.dirs.push(w);
             self.owner.push(who);
+            self.radius.push(r);
         }
     }
+}
+
+/// How [`Envelope::insert`] re-splits one piece: its sub-pieces' starts and owners.
+#[derive(Debug, Clone, Copy)]
+struct Edit {
+    piece: usize,
+    len: usize,
+    sub: [(f64, Vector2<f64>, usize); 3],
 }
 
 #[cfg(test)]
@@ -408,6 +492,17 @@ mod tests {
         assert_eq!(out.len(), 4);
         let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
         assert!((area - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cosh_half_width_matches_the_closed_form() {
+        for (t0, t1) in [(0.0, 0.5), (-2.0, 3.0), (4.0, 4.000001), (-6.0, -5.5), (-1e-3, 1e-3)] {
+            let f = |t: f64| (t.cosh(), t.sinh());
+            let ((c0, s0), (c1, s1)) = (f(t0), f(t1));
+            let want = (0.5 * (t1 - t0)).cosh();
+            let got = cosh_half_width(c0, s0, c1, s1);
+            assert!((got - want).abs() <= 1e-14 * want, "{t0} {t1}: {got} vs {want}");
+        }
     }
 
     #[test]
