@@ -29,6 +29,24 @@ fn scenario(n: usize) -> (ConvexPolygon, Vec<Disk>) {
     (region, disks)
 }
 
+/// gV + dgV from one search per robot into reused cells, as the planner calls it.
+fn bench_gv_and_dgv(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    n: usize,
+    region: &ConvexPolygon,
+    disks: &[Disk],
+) {
+    let mut p = Partitioner::new();
+    let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+    group.bench_with_input(BenchmarkId::new("gv_and_dgv_reused", n), &n, |b, _| {
+        b.iter(|| {
+            p.guaranteed_and_dual_cells_into(region, disks, TOLERANCE, &mut gv, &mut dgv)
+                .expect("ok");
+            black_box((&gv, &dgv));
+        })
+    });
+}
+
 /// The planner's case: `n` robots in a fixed 10 × 10 square, uncertainty radii 0.1–0.3.
 fn planner_scenario(n: usize) -> (ConvexPolygon, Vec<Disk>) {
     let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
@@ -48,15 +66,7 @@ fn planner_step(c: &mut Criterion) {
     group.sample_size(10);
     for n in [8, 100, 1_000] {
         let (region, disks) = planner_scenario(n);
-        let mut p = Partitioner::new();
-        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
-        group.bench_with_input(BenchmarkId::new("gv_and_dgv_reused", n), &n, |b, _| {
-            b.iter(|| {
-                p.guaranteed_and_dual_cells_into(&region, &disks, TOLERANCE, &mut gv, &mut dgv)
-                    .expect("ok");
-                black_box((&gv, &dgv));
-            })
-        });
+        bench_gv_and_dgv(&mut group, n, &region, &disks);
     }
     group.finish();
 }
@@ -82,14 +92,7 @@ fn partitions(c: &mut Criterion) {
                 )
             })
         });
-        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
-        group.bench_with_input(BenchmarkId::new("gv_and_dgv_reused", n), &n, |b, _| {
-            b.iter(|| {
-                p.guaranteed_and_dual_cells_into(&region, &disks, TOLERANCE, &mut gv, &mut dgv)
-                    .expect("ok");
-                black_box((&gv, &dgv));
-            })
-        });
+        bench_gv_and_dgv(&mut group, n, &region, &disks);
     }
     group.finish();
 }

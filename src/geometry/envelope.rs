@@ -202,10 +202,7 @@ impl Envelope {
             // of the start and right of the end: no angle needed.
             let narrow = beta - alpha < PI;
             let holds = |w: &Vector2<f64>| cross(&ua, w) > 0.0 && cross(w, &ub) > 0.0;
-            if narrow
-                && !holds(c.closest_direction())
-                && c.rho(&ua).min(c.rho(&ub)) >= top
-            {
+            if narrow && !holds(c.closest_direction()) && c.rho(&ua).min(c.rho(&ub)) >= top {
                 continue;
             }
             let o = self.owner[k];
@@ -339,7 +336,14 @@ impl Envelope {
                 let (s0, s1) = (branch.sinh_parameter(&start), branch.sinh_parameter(&end));
                 let (c0, c1) = ((1.0 + s0 * s0).sqrt(), (1.0 + s1 * s1).sqrt());
                 let ends = ((c0, s0, start), (c1, s1, end));
-                self.sample(branch, ends, cosh_half_width(c0, s0, c1, s1), tolerance, 0, out);
+                self.sample(
+                    branch,
+                    ends,
+                    cosh_half_width(c0, s0, c1, s1),
+                    tolerance,
+                    0,
+                    out,
+                );
             }
         }
         if !self.closed {
@@ -496,12 +500,21 @@ mod tests {
 
     #[test]
     fn cosh_half_width_matches_the_closed_form() {
-        for (t0, t1) in [(0.0, 0.5), (-2.0, 3.0), (4.0, 4.000001), (-6.0, -5.5), (-1e-3, 1e-3)] {
+        for (t0, t1) in [
+            (0.0, 0.5),
+            (-2.0, 3.0),
+            (4.0, 4.000001),
+            (-6.0, -5.5),
+            (-1e-3, 1e-3),
+        ] {
             let f = |t: f64| (t.cosh(), t.sinh());
             let ((c0, s0), (c1, s1)) = (f(t0), f(t1));
             let want = (0.5 * (t1 - t0)).cosh();
             let got = cosh_half_width(c0, s0, c1, s1);
-            assert!((got - want).abs() <= 1e-14 * want, "{t0} {t1}: {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-14 * want,
+                "{t0} {t1}: {got} vs {want}"
+            );
         }
     }
 

@@ -128,10 +128,20 @@ fn check_team(
     region: &ConvexPolygon,
     centers: impl ExactSizeIterator<Item = Point2<f64>> + Clone,
 ) -> Result<()> {
+    check_placed(region, centers.clone())?;
+    check_distinct(centers)
+}
+
+/// The first part of [`check_team`]: non-empty, finite, in the region.
+fn check_placed(
+    region: &ConvexPolygon,
+    centers: impl ExactSizeIterator<Item = Point2<f64>>,
+) -> Result<()> {
     if centers.len() == 0 {
         return Err(Error::EmptyTeam);
     }
-    for (index, c) in centers.clone().enumerate() {
+    for (index, c) in centers.enumerate() {
+        // The message is only formatted for a bad centre.
         if !(c.x.is_finite() && c.y.is_finite()) {
             ensure_finite_point(format!("robot {index} centre"), &c)?;
         }
@@ -143,6 +153,11 @@ fn check_team(
             });
         }
     }
+    Ok(())
+}
+
+/// The second part of [`check_team`]: no two centres equal.
+fn check_distinct(centers: impl Iterator<Item = Point2<f64>>) -> Result<()> {
     let mut sorted: Vec<(Point2<f64>, usize)> = centers.zip(0..).collect();
     sorted.sort_unstable_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)));
     for w in sorted.windows(2) {
@@ -336,9 +351,10 @@ impl Partitioner {
     /// Feeds robot `i`'s neighbours from the team's R-tree, nearest first (ties by index, as
     /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
     ///
-    /// Two range queries replace a nearest-neighbour walk: the robots within `guess` in
-    /// order, then, if the envelopes still reach farther, those out to the current
-    /// [`reach`](Self::reach), beyond which nothing can be accepted any more.
+    /// Range queries replace a nearest-neighbour walk: the robots within `guess` in order,
+    /// then, while the envelopes still reach farther, the next annulus out to the current
+    /// [`reach`](Self::reach) (beyond which nothing can be accepted any more) or to twice
+    /// the radius searched so far, whichever is nearer.
     fn feed_from_tree(
         &mut self,
         b: &mut Build,
@@ -370,7 +386,9 @@ impl Partitioner {
             if !go_on || reach <= outer {
                 return Ok(());
             }
-            (inner, outer) = (outer, reach);
+            // Grow by at most a factor two: early on the reach can far exceed what the
+            // next few neighbours leave of it.
+            (inner, outer) = (outer, reach.min(2.0 * outer));
         }
     }
 
@@ -434,7 +452,9 @@ impl Partitioner {
         region: &ConvexPolygon,
         sites: &[Point2<f64>],
     ) -> Result<Vec<Cell>> {
-        check_team(region, sites.iter().copied())?;
+        // Distinctness is checked by the triangulation itself (a repeated site leaves it a
+        // vertex short), so the sort of `check_team` only runs when that happens.
+        check_placed(region, sites.iter().copied())?;
         let n = sites.len();
         self.cell_vertices.resize_with(n, Vec::new);
         if voronoi_into(region, sites, &mut self.clip, &mut self.cell_vertices[..n]) {
@@ -444,7 +464,9 @@ impl Partitioner {
                 .map(|(c, v)| Cell::from_star_polygon(CellKind::Voronoi, *c, std::mem::take(v)))
                 .collect())
         } else {
-            // Coordinates spade's exact predicates refuse: fall back on the envelope.
+            // Repeated sites, or coordinates spade's exact predicates refuse: report the
+            // former, fall back on the envelope for the latter.
+            check_distinct(sites.iter().copied())?;
             let disks = zero_disks(sites)?;
             self.envelope_cells(region, &disks, 1.0, CellKind::Voronoi)
         }
@@ -538,9 +560,9 @@ impl Partitioner {
         if wanted.dgv {
             dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
         }
-        // First range-query radius: a few mean spacings, plus the radii the bounds add.
+        // First range-query radius: about the nearest ring of neighbours (measured best).
         let spacing = (region.area() / n as f64).sqrt();
-        let guess = 3.0 * spacing + 2.0 * r_max;
+        let guess = 1.5 * spacing + r_max;
         for i in 0..n {
             let mut build = self.start(region, disks, i, r_max, wanted, true);
             // Inputs were checked, so this cannot fail; the outputs are complete either way.
@@ -782,6 +804,54 @@ mod tests {
             .collect();
         p.build_with(region, disks, i, 0.0, all.into_iter(), wanted, false)
             .unwrap()
+    }
+
+    /// Team cells against all-pairs cells, robot by robot, and against the per-robot calls.
+    fn assert_team_matches_all_pairs(region: &ConvexPolygon, disks: &[Disk], tol: f64) {
+        let mut p = Partitioner::new();
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        p.guaranteed_and_dual_cells_into(region, disks, tol, &mut gv, &mut dgv)
+            .unwrap();
+        for i in 0..disks.len() {
+            let empty = all_pairs(&mut p, region, disks, i, Wanted::BOTH);
+            let mut a = Cell::empty(CellKind::Guaranteed, Point2::origin());
+            let mut b = Cell::empty(CellKind::DualGuaranteed, Point2::origin());
+            p.emit(CellKind::Guaranteed, empty, tol, &mut a);
+            p.emit(CellKind::DualGuaranteed, false, tol, &mut b);
+            assert!((a.area() - gv[i].area()).abs() < 1e-9, "gV {i}");
+            assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
+            // Same neighbours in the same order: identical cells.
+            assert_eq!(p.guaranteed_cell(i, region, disks, tol).unwrap(), gv[i]);
+            assert_eq!(
+                p.dual_guaranteed_cell(i, region, disks, tol).unwrap(),
+                dgv[i]
+            );
+        }
+    }
+
+    #[test]
+    fn sparse_and_clustered_teams_need_wider_searches_and_stay_exact() {
+        // A tight cluster and a few far robots: the first range query (sized by the mean
+        // spacing) misses the far robots' neighbours, so the search widens in annuli.
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(40.0, 40.0)).unwrap();
+        let mut disks = team(40, 11);
+        for (x, y, r) in [
+            (35.0, 35.0, 0.2),
+            (38.0, 2.0, 0.0),
+            (20.0, 39.0, 0.5),
+            (1.0, 30.0, 0.1),
+        ] {
+            disks.push(Disk::new(Point2::new(x, y), r).unwrap());
+        }
+        assert_team_matches_all_pairs(&region, &disks, 1e-3);
+        // Overlapping disks everywhere: dgV cells reach far, gV cells are empty.
+        let small = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(3.0, 3.0)).unwrap();
+        let crowded: Vec<Disk> = team(30, 5)
+            .into_iter()
+            .map(|d| Disk::new(d.center() * 0.3, 0.4).unwrap())
+            .collect();
+        assert_team_matches_all_pairs(&small, &crowded, 1e-3);
     }
 
     #[test]
