@@ -47,9 +47,11 @@
 //! [`ConvexPolygon::project`]. A centre on the boundary is handled exactly (the cell then has
 //! the centre as a vertex).
 
+use std::ops::ControlFlow;
+
 use nalgebra::Point2;
-use rstar::RTree;
 use rstar::primitives::GeomWithData;
+use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
@@ -126,11 +128,23 @@ fn check_team(
     region: &ConvexPolygon,
     centers: impl ExactSizeIterator<Item = Point2<f64>> + Clone,
 ) -> Result<()> {
+    check_placed(region, centers.clone())?;
+    check_distinct(centers)
+}
+
+/// The first part of [`check_team`]: non-empty, finite, in the region.
+fn check_placed(
+    region: &ConvexPolygon,
+    centers: impl ExactSizeIterator<Item = Point2<f64>>,
+) -> Result<()> {
     if centers.len() == 0 {
         return Err(Error::EmptyTeam);
     }
-    for (index, c) in centers.clone().enumerate() {
-        ensure_finite_point(format!("robot {index} centre"), &c)?;
+    for (index, c) in centers.enumerate() {
+        // The message is only formatted for a bad centre.
+        if !(c.x.is_finite() && c.y.is_finite()) {
+            ensure_finite_point(format!("robot {index} centre"), &c)?;
+        }
         if region.signed_distance_inside(&c) < -boundary_eps(region) {
             return Err(Error::OutsideRegion {
                 index,
@@ -139,6 +153,11 @@ fn check_team(
             });
         }
     }
+    Ok(())
+}
+
+/// The second part of [`check_team`]: no two centres equal.
+fn check_distinct(centers: impl Iterator<Item = Point2<f64>>) -> Result<()> {
     let mut sorted: Vec<(Point2<f64>, usize)> = centers.zip(0..).collect();
     sorted.sort_unstable_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)));
     for w in sorted.windows(2) {
@@ -183,6 +202,24 @@ fn point_tree(centers: impl Iterator<Item = Point2<f64>>) -> RTree<IndexedPoint>
     )
 }
 
+/// Sorts (distance, index) pairs by distance, ties by index: one order for every caller.
+fn sort_nearest_first(pairs: &mut [(f64, usize)]) {
+    pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+}
+
+/// State of one robot's envelope build, between [`Partitioner::start`] and its feeds.
+#[derive(Debug, Clone, Copy)]
+struct Build {
+    i: usize,
+    ci: Point2<f64>,
+    ri: f64,
+    r_max: f64,
+    prune: bool,
+    gv_on: bool,
+    dgv_on: bool,
+    gv_empty: bool,
+}
+
 fn zero_disks(sites: &[Point2<f64>]) -> Result<Vec<Disk>> {
     sites.iter().map(|&c| Disk::new(c, 0.0)).collect()
 }
@@ -219,50 +256,164 @@ impl Partitioner {
         wanted: Wanted,
         prune: bool,
     ) -> Result<bool> {
+        let mut build = self.start(region, disks, i, r_max, wanted, prune);
+        for (j, d) in neighbours {
+            if !self.feed(&mut build, disks, j, d)? {
+                break;
+            }
+        }
+        Ok(build.gv_empty)
+    }
+
+    /// Resets the requested envelopes to the region about robot `i`'s centre.
+    fn start(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        i: usize,
+        r_max: f64,
+        wanted: Wanted,
+        prune: bool,
+    ) -> Build {
         let eps = boundary_eps(region);
         let ci = disks[i].center();
-        let ri = disks[i].radius();
         if wanted.gv {
             self.gv.reset(region, ci, eps);
         }
         if wanted.dgv {
             self.dgv.reset(region, ci, eps);
         }
-        let (mut gv_on, mut dgv_on, mut gv_empty) = (wanted.gv, wanted.dgv, false);
-        for (j, d) in neighbours {
-            if j == i {
-                continue;
+        Build {
+            i,
+            ci,
+            ri: disks[i].radius(),
+            r_max,
+            prune,
+            gv_on: wanted.gv,
+            dgv_on: wanted.dgv,
+            gv_empty: false,
+        }
+    }
+
+    /// Inserts robot `j`, at distance `d` from the centre; neighbours must come nearest
+    /// first. Returns `false` once no robot at distance `d` or more can change the cells.
+    fn feed(&mut self, b: &mut Build, disks: &[Disk], j: usize, d: f64) -> Result<bool> {
+        if j == b.i {
+            return Ok(true);
+        }
+        if d == 0.0 {
+            return Err(Error::CoincidentRobots {
+                first: b.i.min(j),
+                second: b.i.max(j),
+                x: b.ci.x,
+                y: b.ci.y,
+            });
+        }
+        if b.prune {
+            b.gv_on = b.gv_on && (d - b.ri - b.r_max) <= 2.0 * self.gv.max_radius();
+            b.dgv_on = b.dgv_on && (d + b.ri) <= 2.0 * self.dgv.max_radius();
+        }
+        if !b.gv_on && !b.dgv_on {
+            return Ok(false);
+        }
+        let (ci, ri) = (b.ci, b.ri);
+        let (cj, rj) = (disks[j].center(), disks[j].radius());
+        if b.gv_on {
+            match Constraint::guaranteed(&ci, ri, &cj, rj) {
+                Some(c) => self.gv.insert(c),
+                None => {
+                    b.gv_empty = true;
+                    b.gv_on = false;
+                }
             }
-            if d == 0.0 {
-                return Err(Error::CoincidentRobots {
-                    first: i.min(j),
-                    second: i.max(j),
-                    x: ci.x,
-                    y: ci.y,
-                });
-            }
-            if prune {
-                gv_on = gv_on && (d - ri - r_max) <= 2.0 * self.gv.max_radius();
-                dgv_on = dgv_on && (d + ri) <= 2.0 * self.dgv.max_radius();
-            }
-            if !gv_on && !dgv_on {
-                break;
-            }
-            let (cj, rj) = (disks[j].center(), disks[j].radius());
-            if gv_on {
-                match Constraint::guaranteed(&ci, ri, &cj, rj) {
-                    Some(c) => self.gv.insert(c),
-                    None => {
-                        gv_empty = true;
-                        gv_on = false;
+        }
+        if b.dgv_on
+            && let Some(c) = Constraint::dual(&ci, ri, &cj, rj)
+        {
+            self.dgv.insert(c);
+        }
+        Ok(true)
+    }
+
+    /// A distance beyond which [`feed`](Self::feed) accepts no robot now (nor later: the
+    /// envelopes only shrink), with a relative margin over its own tests' rounding.
+    fn reach(&self, b: &Build) -> f64 {
+        let mut reach = f64::NEG_INFINITY;
+        if b.gv_on {
+            reach = reach.max(2.0 * self.gv.max_radius() + b.ri + b.r_max);
+        }
+        if b.dgv_on {
+            reach = reach.max(2.0 * self.dgv.max_radius() - b.ri);
+        }
+        reach * (1.0 + 1e-9) + 1e-300
+    }
+
+    /// Feeds robot `i`'s neighbours from the team's R-tree, nearest first (ties by index, as
+    /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
+    ///
+    /// Range queries replace a nearest-neighbour walk: the robots within `guess` in order,
+    /// then, while the envelopes still reach farther, the next annulus out to the current
+    /// [`reach`](Self::reach) (beyond which nothing can be accepted any more) or to twice
+    /// the radius searched so far, whichever is nearer.
+    fn feed_from_tree(
+        &mut self,
+        b: &mut Build,
+        disks: &[Disk],
+        tree: &RTree<IndexedPoint>,
+        guess: f64,
+    ) -> Result<()> {
+        let mut inner = 0.0;
+        let mut outer = guess;
+        loop {
+            self.collect_between(disks, tree, b.ci, inner, outer);
+            let order = std::mem::take(&mut self.by_distance);
+            let mut go_on = true;
+            for &(d, j) in &order {
+                match self.feed(b, disks, j, d) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        go_on = false;
+                        break;
+                    }
+                    Err(e) => {
+                        self.by_distance = order;
+                        return Err(e);
                     }
                 }
             }
-            if dgv_on && let Some(c) = Constraint::dual(&ci, ri, &cj, rj) {
-                self.dgv.insert(c);
+            self.by_distance = order;
+            let reach = self.reach(b);
+            if !go_on || reach <= outer {
+                return Ok(());
             }
+            // Grow by at most a factor two: early on the reach can far exceed what the
+            // next few neighbours leave of it.
+            (inner, outer) = (outer, reach.min(2.0 * outer));
         }
-        Ok(gv_empty)
+    }
+
+    /// Fills `by_distance` with the robots at distance in `(inner, outer]` from `c`, sorted
+    /// by (distance, index).
+    fn collect_between(
+        &mut self,
+        disks: &[Disk],
+        tree: &RTree<IndexedPoint>,
+        c: Point2<f64>,
+        inner: f64,
+        outer: f64,
+    ) {
+        self.by_distance.clear();
+        let found = &mut self.by_distance;
+        let window = AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
+        let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
+            let j = p.data;
+            let d = (disks[j].center() - c).norm();
+            if d > inner && d <= outer {
+                found.push((d, j));
+            }
+            ControlFlow::Continue(())
+        });
+        sort_nearest_first(found);
     }
 
     /// Fills `by_distance` with every other robot, nearest first.
@@ -276,8 +427,7 @@ impl Partitioner {
                 .filter(|&(j, _)| j != i)
                 .map(|(j, d)| ((d.center() - ci).norm(), j)),
         );
-        self.by_distance
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        sort_nearest_first(&mut self.by_distance);
     }
 
     /// Writes the requested cells of robot `i` after [`build`](Self::build).
@@ -302,7 +452,9 @@ impl Partitioner {
         region: &ConvexPolygon,
         sites: &[Point2<f64>],
     ) -> Result<Vec<Cell>> {
-        check_team(region, sites.iter().copied())?;
+        // Distinctness is checked by the triangulation itself (a repeated site leaves it a
+        // vertex short), so the sort of `check_team` only runs when that happens.
+        check_placed(region, sites.iter().copied())?;
         let n = sites.len();
         self.cell_vertices.resize_with(n, Vec::new);
         if voronoi_into(region, sites, &mut self.clip, &mut self.cell_vertices[..n]) {
@@ -312,7 +464,9 @@ impl Partitioner {
                 .map(|(c, v)| Cell::from_star_polygon(CellKind::Voronoi, *c, std::mem::take(v)))
                 .collect())
         } else {
-            // Coordinates spade's exact predicates refuse: fall back on the envelope.
+            // Repeated sites, or coordinates spade's exact predicates refuse: report the
+            // former, fall back on the envelope for the latter.
+            check_distinct(sites.iter().copied())?;
             let disks = zero_disks(sites)?;
             self.envelope_cells(region, &disks, 1.0, CellKind::Voronoi)
         }
@@ -406,13 +560,14 @@ impl Partitioner {
         if wanted.dgv {
             dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
         }
+        // First range-query radius: about the nearest ring of neighbours (measured best).
+        let spacing = (region.area() / n as f64).sqrt();
+        let guess = 1.5 * spacing + r_max;
         for i in 0..n {
-            let c = disks[i].center();
-            let neighbours = tree
-                .nearest_neighbor_iter_with_distance_2([c.x, c.y])
-                .map(|(p, d2)| (p.data, d2.sqrt()));
+            let mut build = self.start(region, disks, i, r_max, wanted, true);
             // Inputs were checked, so this cannot fail; the outputs are complete either way.
-            let gv_empty = self.build(region, disks, i, r_max, neighbours, wanted)?;
+            self.feed_from_tree(&mut build, disks, &tree, guess)?;
+            let gv_empty = build.gv_empty;
             if wanted.gv {
                 self.emit(CellKind::Guaranteed, gv_empty, tolerance, &mut gv[i]);
             }
@@ -649,6 +804,54 @@ mod tests {
             .collect();
         p.build_with(region, disks, i, 0.0, all.into_iter(), wanted, false)
             .unwrap()
+    }
+
+    /// Team cells against all-pairs cells, robot by robot, and against the per-robot calls.
+    fn assert_team_matches_all_pairs(region: &ConvexPolygon, disks: &[Disk], tol: f64) {
+        let mut p = Partitioner::new();
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        p.guaranteed_and_dual_cells_into(region, disks, tol, &mut gv, &mut dgv)
+            .unwrap();
+        for i in 0..disks.len() {
+            let empty = all_pairs(&mut p, region, disks, i, Wanted::BOTH);
+            let mut a = Cell::empty(CellKind::Guaranteed, Point2::origin());
+            let mut b = Cell::empty(CellKind::DualGuaranteed, Point2::origin());
+            p.emit(CellKind::Guaranteed, empty, tol, &mut a);
+            p.emit(CellKind::DualGuaranteed, false, tol, &mut b);
+            assert!((a.area() - gv[i].area()).abs() < 1e-9, "gV {i}");
+            assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
+            // Same neighbours in the same order: identical cells.
+            assert_eq!(p.guaranteed_cell(i, region, disks, tol).unwrap(), gv[i]);
+            assert_eq!(
+                p.dual_guaranteed_cell(i, region, disks, tol).unwrap(),
+                dgv[i]
+            );
+        }
+    }
+
+    #[test]
+    fn sparse_and_clustered_teams_need_wider_searches_and_stay_exact() {
+        // A tight cluster and a few far robots: the first range query (sized by the mean
+        // spacing) misses the far robots' neighbours, so the search widens in annuli.
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(40.0, 40.0)).unwrap();
+        let mut disks = team(40, 11);
+        for (x, y, r) in [
+            (35.0, 35.0, 0.2),
+            (38.0, 2.0, 0.0),
+            (20.0, 39.0, 0.5),
+            (1.0, 30.0, 0.1),
+        ] {
+            disks.push(Disk::new(Point2::new(x, y), r).unwrap());
+        }
+        assert_team_matches_all_pairs(&region, &disks, 1e-3);
+        // Overlapping disks everywhere: dgV cells reach far, gV cells are empty.
+        let small = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(3.0, 3.0)).unwrap();
+        let crowded: Vec<Disk> = team(30, 5)
+            .into_iter()
+            .map(|d| Disk::new(d.center() * 0.3, 0.4).unwrap())
+            .collect();
+        assert_team_matches_all_pairs(&small, &crowded, 1e-3);
     }
 
     #[test]
