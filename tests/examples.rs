@@ -303,3 +303,14 @@ fn quickstart_loop_covers() -> coverage_control::Result<()> {
     );
     Ok(())
 }
+
+#[test]
+fn ablation_table_has_a_row_per_variant() -> TestResult {
+    let table = common::ablation::table(2, 12)?;
+    let rows: Vec<&str> = table.lines().collect();
+    assert_eq!(rows.len(), 2 + common::ablation::variants().len());
+    assert!(rows[2].starts_with("| proposed (defaults) | "));
+    // Lloyd computes no disks, so its uncertainty columns are blank.
+    assert!(rows[3].ends_with("| — | — | — |"));
+    Ok(())
+}

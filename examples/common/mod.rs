@@ -4,6 +4,7 @@
 //! Each example uses part of it, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
+pub mod ablation;
 pub mod animation;
 pub mod monte_carlo;
 pub mod plots;
