@@ -4,7 +4,7 @@
 //! `cargo run --release --example partition -- [--out DIR]` (default `out/partition`).
 
 use std::error::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use coverage_control::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
 use nalgebra::Point2;
@@ -23,7 +23,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             }
         }
     }
-    std::fs::create_dir_all(&dir)?;
+    let path = draw(&dir)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// Computes the three partitions of a fixed team and draws them into `dir/partition.svg`.
+pub fn draw(dir: &Path) -> Result<PathBuf, Box<dyn Error>> {
+    std::fs::create_dir_all(dir)?;
 
     let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 8.0))?;
     let team = [
@@ -74,8 +81,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
     }
     root.present()?;
-    println!("wrote {}", path.display());
-    Ok(())
+    Ok(path.clone())
 }
 
 fn draw_cell<DB: DrawingBackend>(

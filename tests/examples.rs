@@ -1,5 +1,6 @@
 //! Runs every example's logic on small scenarios, so that none can rot: the shared code in
-//! `examples/common/` (paper, scenario, Monte Carlo, animation) and the quickstart loop.
+//! `examples/common/` (paper, scenario, Monte Carlo, animation, ablation), the quickstart loop
+//! and the partition picture.
 
 #[path = "../examples/common/mod.rs"]
 mod common;
@@ -7,6 +8,10 @@ mod common;
 #[allow(dead_code)]
 #[path = "../examples/quickstart.rs"]
 mod quickstart;
+
+#[allow(dead_code)]
+#[path = "../examples/partition.rs"]
+mod partition;
 
 use std::path::{Path, PathBuf};
 
@@ -312,5 +317,14 @@ fn ablation_table_has_a_row_per_variant() -> TestResult {
     assert!(rows[2].starts_with("| proposed (defaults) | "));
     // Lloyd computes no disks, so its uncertainty columns are blank.
     assert!(rows[3].ends_with("| — | — | — |"));
+    Ok(())
+}
+
+#[test]
+fn partition_picture_is_drawn() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let path = partition::draw(dir.path())?;
+    assert_eq!(path, dir.path().join("partition.svg"));
+    assert_svg(&path);
     Ok(())
 }
