@@ -225,6 +225,12 @@ pub(crate) fn boundary_moments(
     // Relative rounding of one edge's share (a 7-term rule of values a few ulps off) and of
     // summing n of them.
     let rounding = (16 + n) as f64 * f64::EPSILON;
+    // Small cells: the cancellation-free recursion first.
+    if size <= SERIES_MAX_SIZE
+        && let Some(w) = recursion_moments(n, &vertex, o, size, rel_tol)
+    {
+        return Some(w);
+    }
     // First pass: the cheap 7-point rule on every edge.
     let mut sums = Sums::default();
     for k in 0..n {
@@ -239,11 +245,6 @@ pub(crate) fn boundary_moments(
     }
     if !(first.mass > 0.0) {
         return None;
-    }
-    if size <= SERIES_MAX_SIZE
-        && let Some(w) = recursion_moments(n, &vertex, o, size, rel_tol)
-    {
-        return Some(w);
     }
     // Second pass: adaptive Gauss–Kronrod (7/15) per edge, asked for the relative tolerance
     // that the first pass's sums say the bound needs (or the rounding floor), and charged its
@@ -274,22 +275,55 @@ pub(crate) fn boundary_moments(
     meets(&second, rel_tol, size).then(|| finish(&second, o))
 }
 
-/// Cells up to this whitened radius try [`recursion_moments`] when the direct formulas
-/// cannot certify their second moments.
+/// Cells up to this whitened radius take [`recursion_moments`] first: for them the direct
+/// formulas lose the second moments to cancellation (their terms are of the size of the mass,
+/// the result of the size of mass × radius²).
 const SERIES_MAX_SIZE: f64 = 0.5;
 
-/// Highest power of ξ = x − oₓ kept by [`recursion_moments`].
+/// Highest power of ξ = x − oₓ that [`recursion_moments`] may keep.
 const SERIES_ORDER: usize = 18;
+
+/// Array length for the recursion's tables (powers 0..=SERIES_ORDER + 2).
+const SERIES_LEN: usize = SERIES_ORDER + 3;
+
+/// The smallest truncation order J (even, 6..=SERIES_ORDER + 2) whose truncation error,
+/// carried down the recursion, stays below a tenth of the budgets of [`meets`] for a polygon
+/// of mass at least `mass_low`, mass bound `mass_bound`, radius `size` about o. The
+/// certificate in [`recursion_moments`] still charges the truncation in full; this only
+/// avoids carrying powers that cannot matter.
+fn series_order(size: f64, ox: f64, mass_bound: f64, mass_low: f64, rel_tol: f64) -> usize {
+    let budget = 0.025 * rel_tol * mass_low;
+    let limit = [budget, budget * size, budget * size * size];
+    let mut order = 6;
+    while order < SERIES_ORDER + 2 {
+        let fits = (0..3).all(|l| {
+            let mut e = [0.0; SERIES_LEN];
+            e[order] = size.powi((order + l) as i32) * mass_bound;
+            e[order - 1] = size.powi((order - 1 + l) as i32) * mass_bound;
+            for k in (0..order - 1).rev() {
+                e[k] = (ox * e[k + 1] + e[k + 2]) / (k + 1) as f64;
+            }
+            // A_{k,l} with k + l ≤ 2 enter the moments of order k + l.
+            (0..3 - l).all(|k| e[k] <= limit[k + l])
+        });
+        if fits {
+            return order;
+        }
+        order += 2;
+    }
+    SERIES_ORDER + 2
+}
 
 /// Moments of a small polygon about o through the downward recursion
 /// $(k+1)A_{k,l} = B_{k+1,l} + o_x A_{k+1,l} + A_{k+2,l}$ for
 /// $A_{k,l} = \int_P \xi^k\eta^l w$ ($\xi = x - o_x$, $\eta = y - o_y$), with
-/// $B_{j,l} = \oint \xi^j\eta^l w\,dy$ from the 7-point rule along the edges. It follows from
+/// $B_{j,l} = \oint \xi^j\eta^l w\,dy$ from the 15-point Kronrod rule along the edges (its
+/// embedded 7-point Gauss rule, exact to degree 13, gives the error estimate). It follows from
 /// $\partial_x[\xi^{k+1}\eta^l w] = (k+1)\xi^k\eta^l w - x\,\xi^{k+1}\eta^l w$; every term is
 /// of the size of the result, so small cells lose nothing to cancellation. The recursion
-/// starts from $A \approx 0$ beyond [`SERIES_ORDER`], charged its bound
-/// $|A_{k,l}| \le \rho^{k+l} M$ (ρ the radius about o, M a bound on the mass), and carries
-/// that and the rule's error estimates down to the moments.
+/// starts from $A \approx 0$ beyond an order J chosen from the cell's size ([`series_order`]),
+/// charged its bound $|A_{k,l}| \le \rho^{k+l} M$ (ρ the radius about o, M a bound on the
+/// mass), and carries that and the rule's error estimates down to the moments.
 fn recursion_moments(
     n: usize,
     vertex: &impl Fn(usize) -> Point2<f64>,
@@ -297,29 +331,47 @@ fn recursion_moments(
     size: f64,
     rel_tol: f64,
 ) -> Option<WhitenedMoments> {
-    const J: usize = SERIES_ORDER + 2;
-    // b[l][j] = B_{j,l} for j = 0..J (j = 0 unused), with error estimates and |·| sums.
-    let mut b = [[0.0; J + 1]; 3];
-    let mut be = [[0.0; J + 1]; 3];
     let mut area2 = 0.0;
     for k in 0..n {
         let (a, c) = (vertex(k), vertex((k + 1) % n));
         area2 += (a.x - o.x) * (c.y - o.y) - (a.y - o.y) * (c.x - o.x);
+    }
+    if !(area2 > 0.0) {
+        return None;
+    }
+    // w ≤ e^{−d²/2} on the polygon, d ≥ |o| − ρ its distance from the weight's centre, and
+    // w ≥ e^{−(|o| + ρ)²/2}.
+    let on = o.coords.norm();
+    let reach = (on - size).max(0.0);
+    let mass_bound = 0.5 * area2 * (-0.5 * reach * reach).exp();
+    let mass_low = 0.5 * area2 * (-0.5 * (on + size) * (on + size)).exp();
+    let ox = o.x.abs();
+    let order = series_order(size, ox, mass_bound, mass_low, rel_tol);
+    // b[l][j] = B_{j,l} for j = 0..=order (j = 0 unused), with error estimates.
+    let mut b = [[0.0; SERIES_LEN]; 3];
+    let mut be = [[0.0; SERIES_LEN]; 3];
+    let rule = quadrature::kronrod_rule();
+    let rounding = (16 + n) as f64 * f64::EPSILON;
+    for k in 0..n {
+        let (a, c) = (vertex(k), vertex((k + 1) % n));
         let d = c - a;
         if d.y == 0.0 {
             continue;
         }
         let half = 0.5;
-        let (mut kron, mut gauss, mut abs) =
-            ([[0.0; J + 1]; 3], [[0.0; J + 1]; 3], [[0.0; J + 1]; 3]);
-        for (x, wk, wg) in k7_rule() {
+        let (mut kron, mut gauss, mut abs) = (
+            [[0.0; SERIES_LEN]; 3],
+            [[0.0; SERIES_LEN]; 3],
+            [[0.0; SERIES_LEN]; 3],
+        );
+        for &(x, wk, wg) in &rule {
             let p = a + d * (half * (1.0 + x));
             let (xi, eta) = (p.x - o.x, p.y - o.y);
             let e = (-0.5 * p.coords.norm_squared()).exp();
             let mut le = e;
             for l in 0..3 {
                 let mut f = le;
-                for j in 1..=J {
+                for j in 1..=order {
                     f *= xi;
                     kron[l][j] += wk * f;
                     gauss[l][j] += wg * f;
@@ -331,28 +383,21 @@ fn recursion_moments(
         // ∮ f dy over the edge = d_y ∫₀¹ f dt; the rule ran on [0, 1] with half-width ½.
         let scale = d.y * half;
         for l in 0..3 {
-            for j in 1..=J {
+            for j in 1..=order {
                 b[l][j] += scale * kron[l][j];
                 be[l][j] += (scale * (kron[l][j] - gauss[l][j])).abs()
-                    + (16 + n) as f64 * f64::EPSILON * (scale * abs[l][j]).abs();
+                    + rounding * (scale * abs[l][j]).abs();
             }
         }
     }
-    if !(area2 > 0.0) {
-        return None;
-    }
-    // w ≤ e^{−d²/2} on the polygon, d ≥ |o| − ρ its distance from the weight's centre.
-    let reach = (o.coords.norm() - size).max(0.0);
-    let mass_bound = 0.5 * area2 * (-0.5 * reach * reach).exp();
-    let ox = o.x.abs();
-    // a[l][k], e[l][k] for k = 0..=SERIES_ORDER + 2.
-    let mut a = [[0.0; J + 1]; 3];
-    let mut e = [[0.0; J + 1]; 3];
+    // a[l][k], e[l][k] for k = 0..=order.
+    let mut a = [[0.0; SERIES_LEN]; 3];
+    let mut e = [[0.0; SERIES_LEN]; 3];
     for l in 0..3 {
-        e[l][J] = size.powi((J + l) as i32) * mass_bound;
-        e[l][J - 1] = size.powi((J - 1 + l) as i32) * mass_bound;
-        for k in (0..J - 1).rev() {
-            let next2 = if k + 2 < J - 1 { a[l][k + 2] } else { 0.0 };
+        e[l][order] = size.powi((order + l) as i32) * mass_bound;
+        e[l][order - 1] = size.powi((order - 1 + l) as i32) * mass_bound;
+        for k in (0..order - 1).rev() {
+            let next2 = if k + 2 < order - 1 { a[l][k + 2] } else { 0.0 };
             a[l][k] = (b[l][k + 1] + o.x * a[l][k + 1] + next2) / (k + 1) as f64;
             e[l][k] = (be[l][k + 1] + ox * e[l][k + 1] + e[l][k + 2]) / (k + 1) as f64
                 + 4.0 * f64::EPSILON * a[l][k].abs();

@@ -22,8 +22,13 @@ pub struct GuaranteedCoverageOptions {
     /// radius is $\sqrt{\chi^2_2(0.99)\,\lambda_{\max}} \approx 3.03\sqrt{\lambda_{\max}}$, so
     /// about one step in a hundred per robot breaks the guarantee.
     pub confidence: f64,
-    /// Largest chord error of the hyperbolic arcs, in region units. Default 1e-3: a
-    /// millimetre in a metre-scale region, far below localization error.
+    /// Largest chord error of the hyperbolic arcs, in region units. Default 5e-3: five
+    /// millimetres in a metre-scale region, a fortieth of the paper scenario's uncertainty
+    /// radius (≈ 0.2). The chords are taken so that the polygonal gV stays inside the exact gV
+    /// and the polygonal dgV contains the exact dgV for any tolerance, so a coarser one only
+    /// gives up a sliver of area (at most about tolerance × perimeter per cell), never the
+    /// guarantee; the vertex count, and with it the partition and moment cost, scales as
+    /// 1/√tolerance (1e-3 made the 32-robot bench step ≈ 1.6× slower).
     pub arc_tolerance: f64,
     /// Relative accuracy of the cell moments. Default [`DEFAULT_REL_TOL`].
     pub moment_tolerance: f64,
@@ -53,7 +58,7 @@ impl Default for GuaranteedCoverageOptions {
     fn default() -> Self {
         Self {
             confidence: 0.99,
-            arc_tolerance: 1e-3,
+            arc_tolerance: 5e-3,
             moment_tolerance: DEFAULT_REL_TOL,
             gains: MomentumGains::default(),
             tracker: TrackerLimits::default(),

@@ -177,7 +177,8 @@ pub struct SensorSpec {
 pub struct PlannerSpec {
     /// Disk confidence. Default 0.99.
     pub confidence: f64,
-    /// Arc chord tolerance, region units. Default 1e-3.
+    /// Arc chord tolerance, region units. Default 5e-3 (as
+    /// [`GuaranteedCoverageOptions::arc_tolerance`](crate::planner::GuaranteedCoverageOptions::arc_tolerance)).
     pub arc_tolerance: f64,
     /// Step size α (and the Lloyd gain). Default 0.3.
     pub step_size: f64,
@@ -281,7 +282,7 @@ impl Default for PlannerSpec {
         let gains = MomentumGains::default();
         Self {
             confidence: 0.99,
-            arc_tolerance: 1e-3,
+            arc_tolerance: 5e-3,
             step_size: gains.step_size,
             momentum: gains.momentum,
             nesterov: false,
