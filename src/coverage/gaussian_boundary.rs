@@ -352,6 +352,11 @@ fn recursion_moments(
     let mut be = [[0.0; SERIES_LEN]; 3];
     let rule = quadrature::kronrod_rule();
     let rounding = (16 + n) as f64 * f64::EPSILON;
+    // size^j: |ξ|, |η| ≤ ρ on every edge (distance to o is convex along a segment).
+    let mut size_pow = [1.0; SERIES_LEN + 2];
+    for j in 1..SERIES_LEN + 2 {
+        size_pow[j] = size_pow[j - 1] * size;
+    }
     for k in 0..n {
         let (a, c) = (vertex(k), vertex((k + 1) % n));
         let d = c - a;
@@ -359,34 +364,45 @@ fn recursion_moments(
             continue;
         }
         let half = 0.5;
-        let (mut kron, mut gauss, mut abs) = (
-            [[0.0; SERIES_LEN]; 3],
-            [[0.0; SERIES_LEN]; 3],
-            [[0.0; SERIES_LEN]; 3],
-        );
+        // K15 sums and K15 − G7 sums of ξ^j η^l w.
+        let (mut kron, mut diff) = ([[0.0; SERIES_LEN]; 3], [[0.0; SERIES_LEN]; 3]);
+        let mut e_max = 0.0_f64;
         for &(x, wk, wg) in &rule {
             let p = a + d * (half * (1.0 + x));
             let (xi, eta) = (p.x - o.x, p.y - o.y);
             let e = (-0.5 * p.coords.norm_squared()).exp();
+            e_max = e_max.max(e);
+            // Powers of ξ in two interleaved chains (shorter dependency).
+            let mut xi_pow = [0.0; SERIES_LEN];
+            let xi2 = xi * xi;
+            xi_pow[0] = 1.0;
+            xi_pow[1] = xi;
+            for j in 2..=order {
+                xi_pow[j] = xi_pow[j - 2] * xi2;
+            }
+            let pw = &xi_pow[1..=order];
             let mut le = e;
             for l in 0..3 {
-                let mut f = le;
-                for j in 1..=order {
-                    f *= xi;
-                    kron[l][j] += wk * f;
-                    gauss[l][j] += wg * f;
-                    abs[l][j] += wk * f.abs();
+                let (ck, cd) = (wk * le, (wk - wg) * le);
+                for ((k, d), &p) in kron[l][1..=order]
+                    .iter_mut()
+                    .zip(diff[l][1..=order].iter_mut())
+                    .zip(pw)
+                {
+                    *k += ck * p;
+                    *d += cd * p;
                 }
                 le *= eta;
             }
         }
         // ∮ f dy over the edge = d_y ∫₀¹ f dt; the rule ran on [0, 1] with half-width ½.
+        // Rounding is charged on Σ wₖ|f| ≤ 2 ρ^{j+l} max w (the weights sum to 2).
         let scale = d.y * half;
         for l in 0..3 {
             for j in 1..=order {
                 b[l][j] += scale * kron[l][j];
-                be[l][j] += (scale * (kron[l][j] - gauss[l][j])).abs()
-                    + rounding * (scale * abs[l][j]).abs();
+                be[l][j] += (scale * diff[l][j]).abs()
+                    + rounding * (scale * 2.0 * size_pow[j + l] * e_max).abs();
             }
         }
     }
@@ -394,8 +410,8 @@ fn recursion_moments(
     let mut a = [[0.0; SERIES_LEN]; 3];
     let mut e = [[0.0; SERIES_LEN]; 3];
     for l in 0..3 {
-        e[l][order] = size.powi((order + l) as i32) * mass_bound;
-        e[l][order - 1] = size.powi((order - 1 + l) as i32) * mass_bound;
+        e[l][order] = size_pow[order + l] * mass_bound;
+        e[l][order - 1] = size_pow[order - 1 + l] * mass_bound;
         for k in (0..order - 1).rev() {
             let next2 = if k + 2 < order - 1 { a[l][k + 2] } else { 0.0 };
             a[l][k] = (b[l][k + 1] + o.x * a[l][k + 1] + next2) / (k + 1) as f64;
