@@ -29,8 +29,11 @@ impl Disk {
     /// coordinate or radius and [`Error::Negative`](crate::Error::Negative) for a negative
     /// radius.
     pub fn new(center: Point2<f64>, radius: f64) -> Result<Self> {
-        ensure_finite_point("disk centre", &center)?;
-        let radius = ensure_non_negative("disk radius", radius)?;
+        // Build the error messages only on failure: every step makes a disk per robot.
+        if !(center.x.is_finite() && center.y.is_finite() && radius.is_finite() && radius >= 0.0) {
+            ensure_finite_point("disk centre", &center)?;
+            ensure_non_negative("disk radius", radius)?;
+        }
         Ok(Self { center, radius })
     }
 

@@ -231,7 +231,9 @@ impl ConvexPolygon {
     /// # Ok::<(), coverage_control::Error>(())
     /// ```
     pub fn project(&self, p: &Point2<f64>) -> Result<Point2<f64>> {
-        ensure_finite_point("point", p)?;
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            ensure_finite_point("point", p)?;
+        }
         if self.signed_distance_inside(p) >= 0.0 {
             return Ok(*p);
         }

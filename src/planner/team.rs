@@ -99,11 +99,16 @@ impl Team {
                     reason: format!("robot {} is listed twice", r.id),
                 });
             }
-            ensure_finite(format!("robot {} odometry v", r.id), r.odometry.x)?;
-            ensure_finite(format!("robot {} odometry omega", r.id), r.odometry.y)?;
+            // Format the messages only on failure: this runs for every robot every step.
+            if !(r.odometry.x.is_finite() && r.odometry.y.is_finite()) {
+                ensure_finite(format!("robot {} odometry v", r.id), r.odometry.x)?;
+                ensure_finite(format!("robot {} odometry omega", r.id), r.odometry.y)?;
+            }
             for (j, z) in r.observations.iter().enumerate() {
-                ensure_non_negative(format!("robot {} observation {j} range", r.id), z.range)?;
-                ensure_finite(format!("robot {} observation {j} bearing", r.id), z.bearing)?;
+                if !(z.range.is_finite() && z.range >= 0.0 && z.bearing.is_finite()) {
+                    ensure_non_negative(format!("robot {} observation {j} range", r.id), z.range)?;
+                    ensure_finite(format!("robot {} observation {j} bearing", r.id), z.bearing)?;
+                }
             }
             order.push(k);
         }
