@@ -19,6 +19,10 @@
 //! checked against the fan's guarantee; when cancellation between the edges' shares (a cell
 //! far from the weight's centre, relative to its size) would break it, the caller falls back
 //! to the triangle fan.
+//!
+//! Small cells (whitened radius ≤ 0.5, nearly every planner cell) lose their second moments
+//! to that cancellation (terms of the size of the mass, a result of mass × radius²), so they
+//! try [`recursion_moments`] first, whose terms are all of the size of the result.
 
 use nalgebra::{Matrix2, Point2, Vector2};
 

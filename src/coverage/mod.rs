@@ -26,8 +26,10 @@
 //!   one where the weight is $e^{-|z|^2/2}$; one coordinate is integrated in closed form (erf),
 //!   the other by adaptive Gauss–Kronrod (7/15) until |Kronrod − Gauss| ≤ ε on every moment.
 //!   A whole cell is first tried in one pass over its edges (Green's theorem, one exponential
-//!   per node); that result is kept only if its propagated error bound (rule estimates plus
-//!   rounding) meets the guarantee above, with a margin of 4, and the fan is used otherwise.
+//!   per node; for small cells a cancellation-free recursion over the powers of the offset
+//!   from the cell's centre); that result is kept only if its propagated error bound (rule
+//!   estimates, truncation and rounding) meets the guarantee above, with a margin of 4, and
+//!   the fan is used otherwise.
 //! - [`GridDensity`]: exact to rounding (clipped against the grid cells, integrated by a rule
 //!   exact for the bilinear integrand).
 //! - Any other density ([`FnDensity`], or a type that keeps the default hook): global adaptive
