@@ -99,7 +99,11 @@ pub use estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 pub use geometry::{Cell, CellKind, ConvexPolygon, Disk, Partitioner};
 pub use planner::{GuaranteedCoverage, Lloyd, Planner, RobotInput, StepInput, StepOutput};
 
-// Compile and run the README's code sample with the doctests.
+// Compile and run the code samples of the README and the guide with the doctests.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../docs/guide.md")]
+struct GuideDoctests;
