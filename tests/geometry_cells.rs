@@ -298,3 +298,44 @@ fn polygon_queries() {
     );
     assert!(ConvexPolygon::from_convex_hull(&[p(0.0, 0.0), p(1.0, 1.0)]).is_err());
 }
+
+/// Interior cells of the team Voronoi come straight from Delaunay circumcentres; they must
+/// equal the envelope's cells, also for cocircular sites (a grid) where circumcentres repeat.
+#[test]
+fn team_voronoi_interior_cells_match_the_envelope() {
+    let region = ConvexPolygon::rectangle(p(0.0, 0.0), p(10.0, 10.0)).unwrap();
+    let grid: Vec<_> = (0..49)
+        .map(|k| p(1.0 + (k % 7) as f64 * 1.3, 1.0 + (k / 7) as f64 * 1.3))
+        .collect();
+    // A fixed scatter (a low-discrepancy sequence), no two sites close.
+    let scatter: Vec<_> = (1..=80)
+        .map(|k| {
+            let k = k as f64;
+            p(
+                (k * 0.618_033_988_749_895).fract() * 10.0,
+                (k * 0.754_877_666_246_693).fract() * 10.0,
+            )
+        })
+        .collect();
+    for sites in [grid, scatter] {
+        let cells = voronoi_cells(&region, &sites).unwrap();
+        let total: f64 = cells.iter().map(|c| c.area()).sum();
+        assert!((total - 100.0).abs() < 1e-9);
+        for (i, c) in cells.iter().enumerate() {
+            let one = voronoi_cell(i, &region, &sites).unwrap();
+            assert!(
+                (one.area() - c.area()).abs() < 1e-9,
+                "site {i}: {} vs {}",
+                one.area(),
+                c.area()
+            );
+            for v in c.vertices() {
+                let near = one.vertices().iter().any(|w| (w - v).norm() < 1e-9);
+                assert!(
+                    near || one.contains(v),
+                    "site {i}: vertex {v} outside the envelope cell"
+                );
+            }
+        }
+    }
+}

@@ -28,6 +28,8 @@ impl HasPosition for Site {
 pub(crate) struct ClipBuffers {
     other: Vec<Point2<f64>>,
     neighbours: Vec<usize>,
+    /// Circumcentre of each Delaunay face, by face index, when it lies in the region.
+    centres: Vec<Option<Point2<f64>>>,
 }
 
 /// Writes the Voronoi cell vertices of every site (distinct, inside the region) into `cells`,
@@ -54,8 +56,18 @@ pub(crate) fn voronoi_into(
     if triangulation.num_vertices() != sites.len() {
         return false;
     }
+    buffers.centres.clear();
+    buffers.centres.resize(triangulation.num_all_faces(), None);
+    for face in triangulation.inner_faces() {
+        let c = face.circumcenter();
+        let c = Point2::new(c.x, c.y);
+        buffers.centres[face.index()] = region.contains(&c).then_some(c);
+    }
     for vertex in triangulation.vertices() {
         let i = vertex.data().index;
+        if cell_from_centres(vertex, &buffers.centres, &mut cells[i]) {
+            continue;
+        }
         buffers.neighbours.clear();
         buffers
             .neighbours
@@ -64,6 +76,35 @@ pub(crate) fn voronoi_into(
         clip_to_bisectors(region, sites, i, buffers, cell);
     }
     true
+}
+
+/// An interior site whose Voronoi vertices (the circumcentres of its Delaunay faces) all lie
+/// in the region has exactly that polygon as its cell, counter-clockwise like the faces around
+/// it: no clipping needed. Returns `false`, leaving `cell` unspecified, for a site on the hull
+/// or with a Voronoi vertex outside the region.
+fn cell_from_centres(
+    vertex: spade::handles::VertexHandle<'_, Site>,
+    centres: &[Option<Point2<f64>>],
+    cell: &mut Vec<Point2<f64>>,
+) -> bool {
+    cell.clear();
+    for edge in vertex.out_edges() {
+        let face = edge.face();
+        if face.is_outer() {
+            return false;
+        }
+        let Some(c) = centres.get(face.index()).copied().flatten() else {
+            return false;
+        };
+        // Cocircular sites share a circumcentre: keep one.
+        if cell.last() != Some(&c) {
+            cell.push(c);
+        }
+    }
+    if cell.len() > 1 && cell.first() == cell.last() {
+        cell.pop();
+    }
+    cell.len() >= 3
 }
 
 /// The region clipped by the bisector half-planes of site `i` and `buffers.neighbours`.
