@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
 use super::command::steer;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
-use super::team::{Team, disks, partition_sites};
+use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{
@@ -399,20 +399,14 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
     }
 
     fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
-        let order = self.team.check(input)?;
-        let estimates = self
-            .team
-            .estimate(input, &order, self.options.use_landmarks)?;
-        let (sites, moved) = partition_sites(
+        let Prepared {
+            estimates,
+            disks,
+            moved,
+        } = self.team.prepare(
             &self.region,
-            estimates
-                .iter()
-                .map(|e| self.team.members[e.member].slam.position()),
-        )?;
-        let disks = disks(
-            &self.team,
-            &estimates,
-            &sites,
+            input,
+            self.options.use_landmarks,
             Some(self.options.confidence),
         )?;
         let (mut gv, mut dgv) = (std::mem::take(&mut self.gv), std::mem::take(&mut self.dgv));

@@ -1,16 +1,16 @@
 //! The baseline: Lloyd's method of Cortés et al. (2004) on the point estimates.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::Planner;
 use super::command::steer;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
-use super::team::{Team, disks, partition_sites};
+use super::team::{Prepared, Team};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{DEFAULT_REL_TOL, Density, moments_with_tolerance};
 use crate::error::{Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
-use crate::geometry::{ConvexPolygon, Partitioner};
+use crate::geometry::{ConvexPolygon, Disk, Partitioner};
 
 /// Settings of [`Lloyd`].
 #[derive(Debug, Clone, PartialEq)]
@@ -159,17 +159,14 @@ impl<D: Density> Planner for Lloyd<D> {
     }
 
     fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
-        let order = self.team.check(input)?;
-        let estimates = self
+        let Prepared {
+            estimates,
+            disks,
+            moved,
+        } = self
             .team
-            .estimate(input, &order, self.options.use_landmarks)?;
-        let (sites, moved) = partition_sites(
-            &self.region,
-            estimates
-                .iter()
-                .map(|e| self.team.members[e.member].slam.position()),
-        )?;
-        let disks = disks(&self.team, &estimates, &sites, None)?;
+            .prepare(&self.region, input, self.options.use_landmarks, None)?;
+        let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
         let cells = self.partitioner.voronoi_cells(&self.region, &sites)?;
         let mut out = StepOutput::default();
         for (i, (e, cell)) in estimates.iter().zip(cells).enumerate() {

@@ -156,6 +156,44 @@ impl Team {
     }
 }
 
+/// What the first half of a step gives either planner.
+pub(crate) struct Prepared {
+    /// One per input robot, in input order.
+    pub estimates: Vec<Estimate>,
+    /// The disks to partition with, in input order.
+    pub disks: Vec<Disk>,
+    /// Whether each disk centre was moved onto the region (or off a coincident one).
+    pub moved: Vec<bool>,
+}
+
+impl Team {
+    /// The shared first half of a step: check the input, run every filter, and turn the
+    /// estimates into disks centred in the region, of radius at `confidence` (zero for
+    /// `None`, the point estimates of Lloyd).
+    pub fn prepare(
+        &mut self,
+        region: &ConvexPolygon,
+        input: &StepInput,
+        use_landmarks: bool,
+        confidence: Option<f64>,
+    ) -> Result<Prepared> {
+        let order = self.check(input)?;
+        let estimates = self.estimate(input, &order, use_landmarks)?;
+        let (sites, moved) = partition_sites(
+            region,
+            estimates
+                .iter()
+                .map(|e| self.members[e.member].slam.position()),
+        )?;
+        let disks = disks(self, &estimates, &sites, confidence)?;
+        Ok(Prepared {
+            estimates,
+            disks,
+            moved,
+        })
+    }
+}
+
 fn unknown_robot(id: RobotId) -> Error {
     Error::InvalidParameter {
         name: "robot id".into(),
@@ -166,7 +204,7 @@ fn unknown_robot(id: RobotId) -> Error {
 /// Disk centres for a partition: estimates projected onto the region, and nudged apart where
 /// two coincide (two estimates projected onto the same corner), since the partition needs
 /// distinct sites. Returns the centres and whether each was moved.
-pub(crate) fn partition_sites(
+fn partition_sites(
     region: &ConvexPolygon,
     estimates: impl Iterator<Item = Point2<f64>>,
 ) -> Result<(Vec<Point2<f64>>, Vec<bool>)> {
@@ -216,7 +254,7 @@ fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved:
 
 /// The disks of a team from filters and centres: radius at `confidence` (zero when
 /// `confidence` is `None`).
-pub(crate) fn disks(
+fn disks(
     team: &Team,
     estimates: &[Estimate],
     sites: &[Point2<f64>],
