@@ -20,14 +20,7 @@ pub trait StarShaped {
     /// The diameter: the largest distance between two boundary vertices, which is the diameter
     /// of the region's convex hull (0 when empty).
     fn diameter(&self) -> f64 {
-        let v = self.boundary();
-        let mut best2 = 0.0_f64;
-        for (k, a) in v.iter().enumerate() {
-            for b in v.iter().skip(k + 1) {
-                best2 = best2.max((a - b).norm_squared());
-            }
-        }
-        best2.sqrt()
+        crate::geometry::point_set_diameter(self.boundary())
     }
 }
 

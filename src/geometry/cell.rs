@@ -2,7 +2,7 @@
 
 use nalgebra::Point2;
 
-use super::polygon::{cross, signed_area2};
+use super::polygon::{cross, point_set_diameter, signed_area2};
 
 /// Which partition a [`Cell`] belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -96,14 +96,7 @@ impl Cell {
     /// For a polygon this is the largest distance between two vertices, which is also the
     /// diameter of its convex hull.
     pub fn diameter(&self) -> f64 {
-        let v = &self.vertices;
-        let mut best2 = 0.0_f64;
-        for (k, a) in v.iter().enumerate() {
-            for b in &v[k + 1..] {
-                best2 = best2.max((a - b).norm_squared());
-            }
-        }
-        best2.sqrt()
+        point_set_diameter(&self.vertices)
     }
 
     /// Whether `p` lies in the closed cell, by the winding number of the boundary about `p`.

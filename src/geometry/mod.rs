@@ -33,3 +33,4 @@ pub use partition::{
     voronoi_cell, voronoi_cells,
 };
 pub use polygon::ConvexPolygon;
+pub(crate) use polygon::point_set_diameter;

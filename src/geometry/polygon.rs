@@ -199,12 +199,7 @@ impl ConvexPolygon {
 
     /// The diameter: the largest distance between two vertices.
     pub fn diameter(&self) -> f64 {
-        let v = &self.vertices;
-        v.iter()
-            .enumerate()
-            .flat_map(|(k, a)| v[k + 1..].iter().map(move |b| (a - b).norm_squared()))
-            .fold(0.0, f64::max)
-            .sqrt()
+        point_set_diameter(&self.vertices)
     }
 
     /// The axis-aligned bounding box, as its (min, max) corners.
@@ -291,6 +286,17 @@ impl ConvexPolygon {
             .fold(f64::INFINITY, f64::min)
             .max(0.0))
     }
+}
+
+/// The largest distance between two of `points` (0 for fewer than two): the diameter of
+/// their convex hull. O(n²), fine for the tens of vertices of a cell.
+pub(crate) fn point_set_diameter(points: &[Point2<f64>]) -> f64 {
+    points
+        .iter()
+        .enumerate()
+        .flat_map(|(k, a)| points[k + 1..].iter().map(move |b| (a - b).norm_squared()))
+        .fold(0.0, f64::max)
+        .sqrt()
 }
 
 /// z component of the cross product of two plane vectors.

@@ -486,10 +486,9 @@ impl Scenario {
                 return Err(field("robots.margin", "leaves no room to place the robots"));
             }
             let q = Point2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
-            let inside = region.contains(&q)
-                && region.project(&q).is_ok()
-                && distance_to_boundary(&region, &q) >= m;
-            if inside {
+            // For a point of a convex polygon, the distance to the boundary is the smallest
+            // distance to an edge line.
+            if region.signed_distance_inside(&q) >= m {
                 out.push(Vector3::new(
                     q.x,
                     q.y,
@@ -667,20 +666,6 @@ impl Scenario {
     pub fn run_lloyd(&self) -> Result<History> {
         self.run_with(&mut self.lloyd_planner()?)
     }
-}
-
-/// Distance from an interior point to the boundary of a convex polygon.
-fn distance_to_boundary(region: &ConvexPolygon, q: &Point2<f64>) -> f64 {
-    let v = region.vertices();
-    let n = v.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (v[k], v[(k + 1) % n]);
-            let e = b - a;
-            let t = ((q - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
-            (q - (a + e * t)).norm()
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 fn standard_normal(rng: &mut StdRng) -> f64 {
