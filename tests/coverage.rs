@@ -4,7 +4,7 @@ use coverage_control::Error;
 use coverage_control::coverage::{
     Density, FnDensity, Gaussian, GaussianMixture, GridDensity, Moments, Uniform,
     centroid_error_bound, centroid_error_bound_from_moments, coverage_cost, expected_cost,
-    expected_cost_gradient, moments, moments_with_tolerance,
+    expected_cost_gradient, mass, mass_with_tolerance, moments, moments_with_tolerance,
 };
 use coverage_control::geometry::ConvexPolygon;
 use nalgebra::{Matrix2, Point2, Vector2};
@@ -57,10 +57,13 @@ fn voronoi_cells(sites: &[Point2<f64>], side: f64) -> Vec<ConvexPolygon> {
         .collect()
 }
 
-/// erf(v) − erf(u), through erfc on the right tail. (libm rather than statrs: statrs 0.19's erf
+/// erf(v) − erf(u), through erfc on the tails. (libm rather than statrs: statrs 0.19's erf
 /// is off by up to ~5e-11, too coarse for a 1e-10 oracle.)
 fn erf_diff(u: f64, v: f64) -> f64 {
-    if u > 0.0 {
+    if v < 0.0 {
+        // Both in the left tail: mirror into the right one.
+        erf_diff(-v, -u)
+    } else if u > 0.0 {
         libm::erfc(u) - libm::erfc(v)
     } else {
         libm::erf(v) - libm::erf(u)
@@ -182,6 +185,63 @@ fn paper_density_on_voronoi_cells_meets_1e_10() {
         ));
     }
     assert!(worst < 1e-10, "worst relative error {worst:e}");
+}
+
+#[test]
+fn mass_alone_matches_the_erf_oracle_and_the_full_moments() {
+    // Rectangles from planner-cell size to the whole region, near the peak and far in the
+    // tail: the mass-only route (a third of the work on small cells) against erf.
+    let mut rng = StdRng::seed_from_u64(23);
+    let sigma = 12.5_f64.sqrt();
+    let paper = paper_density();
+    let tilted = Gaussian::new(p(4.0, 6.0), Matrix2::new(0.5, 0.0, 0.0, 3.0))
+        .unwrap()
+        .with_weight(2.5)
+        .unwrap();
+    let mut worst = 0.0_f64;
+    for trial in 0..300 {
+        let w = 10f64.powf(rng.random_range(-2.0..0.7));
+        let h = w * rng.random_range(0.3..3.0);
+        let (x0, y0) = (rng.random_range(-5.0..15.0), rng.random_range(-5.0..15.0));
+        let r = [x0, y0, x0 + w, y0 + h];
+        let cell = rect(r[0], r[1], r[2], r[3]);
+        let (m, exact) = if trial % 2 == 0 {
+            (
+                mass(&cell, &paper).unwrap(),
+                gaussian_rect_oracle(r, p(2.0, 2.0), sigma, sigma).0,
+            )
+        } else {
+            let (sx, sy) = (0.5_f64.sqrt(), 3.0_f64.sqrt());
+            (
+                mass(&cell, &tilted).unwrap(),
+                2.5 * gaussian_rect_oracle(r, p(4.0, 6.0), sx, sy).0,
+            )
+        };
+        if exact > 1e-250 {
+            worst = worst.max(rel(m, exact));
+        }
+    }
+    assert!(worst < 1e-10, "worst relative mass error {worst:e}");
+    // Every density's mass is its moments' mass, through its own hook or the default.
+    let cell =
+        ConvexPolygon::new(vec![p(1.0, 1.0), p(3.5, 1.5), p(3.0, 4.0), p(0.5, 3.0)]).unwrap();
+    let mixture = GaussianMixture::new(vec![paper, tilted]).unwrap();
+    let grid = GridDensity::new(
+        p(0.0, 0.0),
+        Vector2::new(0.5, 0.5),
+        12,
+        12,
+        (0..144).map(|k| 1.0 + (k % 7) as f64).collect(),
+    )
+    .unwrap();
+    let from_fn = FnDensity::new(|q: &Point2<f64>| 1.0 + q.x * q.y);
+    let densities: [&dyn Density; 5] = [&paper, &mixture, &Uniform::new(), &grid, &from_fn];
+    for d in densities {
+        let m = moments(&cell, d).unwrap().mass();
+        let alone = mass_with_tolerance(&cell, d, 1e-12).unwrap();
+        assert!(rel(alone, m) < 2e-10, "{alone} vs {m}");
+    }
+    assert!(mass_with_tolerance(&cell, &paper, 0.0).is_err());
 }
 
 #[test]

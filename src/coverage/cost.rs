@@ -22,7 +22,8 @@ fn check_len(what: &str, expected: usize, got: usize) -> Result<()> {
 
 /// Checks that Σ is finite, symmetric and positive semi-definite.
 fn check_covariance(index: usize, s: &Matrix2<f64>) -> Result<()> {
-    for (k, v) in s.iter().enumerate() {
+    // The message is only formatted for a bad entry: this runs once per robot and step.
+    if let Some((k, v)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         ensure_finite(format!("covariance {index} entry {k}"), *v)?;
     }
     let scale = s.abs().max();

@@ -64,6 +64,21 @@ pub trait Density {
     ) -> Result<Moments> {
         fan_moments(self, center, boundary, rel_tol)
     }
+
+    /// The mass $\int_P \varphi$ alone over the same polygon, to a relative `rel_tol`. Called
+    /// by [`mass`](super::mass) with checked, finite input.
+    ///
+    /// The default is the mass of [`polygon_moments`](Density::polygon_moments); an implementor
+    /// that gets the mass cheaper than all moments overrides it, as
+    /// [`Gaussian`](super::Gaussian) does.
+    fn polygon_mass(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<f64> {
+        Ok(self.polygon_moments(center, boundary, rel_tol)?.mass())
+    }
 }
 
 /// The triangle fan of [`Density::polygon_moments`]: signed sum of the triangles
@@ -91,43 +106,41 @@ pub(crate) fn fan_moments<D: Density + ?Sized>(
     Ok(acc.finish())
 }
 
-impl<D: Density + ?Sized> Density for &D {
-    fn value(&self, q: &Point2<f64>) -> f64 {
-        (**self).value(q)
-    }
+/// Forwards every hook of [`Density`] through a pointer type, so an override on the pointee
+/// (a faster polygon integral, say) is not lost behind the default.
+macro_rules! forward_density {
+    ($($pointer:ty),*) => {$(
+        impl<D: Density + ?Sized> Density for $pointer {
+            fn value(&self, q: &Point2<f64>) -> f64 {
+                (**self).value(q)
+            }
 
-    fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
-        (**self).triangle_moments(triangle, rel_tol)
-    }
+            fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
+                (**self).triangle_moments(triangle, rel_tol)
+            }
 
-    fn polygon_moments(
-        &self,
-        center: &Point2<f64>,
-        boundary: &[Point2<f64>],
-        rel_tol: f64,
-    ) -> Result<Moments> {
-        (**self).polygon_moments(center, boundary, rel_tol)
-    }
+            fn polygon_moments(
+                &self,
+                center: &Point2<f64>,
+                boundary: &[Point2<f64>],
+                rel_tol: f64,
+            ) -> Result<Moments> {
+                (**self).polygon_moments(center, boundary, rel_tol)
+            }
+
+            fn polygon_mass(
+                &self,
+                center: &Point2<f64>,
+                boundary: &[Point2<f64>],
+                rel_tol: f64,
+            ) -> Result<f64> {
+                (**self).polygon_mass(center, boundary, rel_tol)
+            }
+        }
+    )*};
 }
 
-impl<D: Density + ?Sized> Density for Box<D> {
-    fn value(&self, q: &Point2<f64>) -> f64 {
-        (**self).value(q)
-    }
-
-    fn triangle_moments(&self, triangle: &Triangle, rel_tol: f64) -> Result<Moments> {
-        (**self).triangle_moments(triangle, rel_tol)
-    }
-
-    fn polygon_moments(
-        &self,
-        center: &Point2<f64>,
-        boundary: &[Point2<f64>],
-        rel_tol: f64,
-    ) -> Result<Moments> {
-        (**self).polygon_moments(center, boundary, rel_tol)
-    }
-}
+forward_density!(&D, Box<D>);
 
 /// φ(q), checked: [`Error::InvalidDensity`] unless finite and non-negative.
 pub(crate) fn checked_value<D: Density + ?Sized>(density: &D, q: &Point2<f64>) -> Result<f64> {

@@ -5,7 +5,7 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use super::density::{Density, Triangle, fan_moments};
-use super::gaussian_boundary::boundary_moments;
+use super::gaussian_boundary::{boundary_mass, boundary_moments};
 use super::moments::Moments;
 use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES};
 use crate::error::{
@@ -136,6 +136,22 @@ impl Density for Gaussian {
         match boundary_moments(boundary.len(), vertex, self.whiten(center), rel_tol) {
             Some(w) => self.unwhiten(&w),
             None => fan_moments(self, center, boundary, rel_tol),
+        }
+    }
+
+    fn polygon_mass(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<f64> {
+        if self.weight == 0.0 || boundary.len() < 3 {
+            return Ok(0.0);
+        }
+        let vertex = |k: usize| self.whiten(&boundary[k]);
+        match boundary_mass(boundary.len(), vertex, self.whiten(center), rel_tol) {
+            Some(m) => Ok(self.weight * self.chol[(0, 0)] * self.chol[(1, 1)] * m),
+            None => Ok(fan_moments(self, center, boundary, rel_tol)?.mass()),
         }
     }
 }

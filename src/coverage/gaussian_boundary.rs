@@ -1,5 +1,5 @@
 //! Moments of the standard weight $e^{-|z|^2/2}$ over a whole polygon from one pass over its
-//! edges (Green's theorem), with a-posteriori error bounds.
+//! edges (Green's theorem), with error bounds.
 //!
 //! For a counter-clockwise polygon P and a reference point o (whitened coordinates):
 //! - mass: P is the signed fan of triangles (0, a, b) from the weight's centre, and in polar
@@ -14,55 +14,28 @@
 //!   $\int_P (y-o_y)^2 w = m + \oint (y-o_y) w\,dx - o_y F_y$ and
 //!   $\int_P (x-o_x)(y-o_y) w = -\oint (y-o_y) w\,dy - o_x F_y$, F the first moment about o.
 //!
-//! Each edge is integrated once (the fan's spokes cancel) with one exponential per node. The
-//! combined error bound (rule estimates plus rounding, propagated through the formulas) is
-//! checked against the fan's guarantee; when cancellation between the edges' shares (a cell
-//! far from the weight's centre, relative to its size) would break it, the caller falls back
-//! to the triangle fan.
+//! Each edge is integrated once (the fan's spokes cancel) by the 7-point Gauss rule, one
+//! exponential per node, with a rigorous bound on the rule's error (a Bernstein-ellipse
+//! bound, [`gauss_bound`](super::gauss_bound)); edges whose bound is too coarse for their
+//! share are integrated again in 4 or 16 pieces. The combined bound (rule plus rounding,
+//! propagated through the formulas) is checked against the fan's guarantee.
 //!
-//! Small cells (whitened radius ≤ 0.5, nearly every planner cell) lose their second moments
-//! to that cancellation (terms of the size of the mass, a result of mass × radius²), so they
-//! try [`recursion_moments`] first, whose terms are all of the size of the result.
+//! The routes, in turn ([`boundary`]): small cells (whitened radius ≤ 0.2 about their
+//! bounding box's centre) lose their second moments to cancellation here (terms of the size
+//! of the mass, a result of mass × radius²), so they take [`recursion_moments`] first, whose
+//! terms are all of the size of the result; then these direct formulas; then the recursion
+//! for cells up to radius 1 the direct formulas could not certify; then adaptive
+//! Gauss–Kronrod on every edge with its a-posteriori estimates. When all of them fail (a cell
+//! far out in the tail for its size) the caller fans the polygon into triangles. The mass
+//! alone ([`boundary_mass`], what Proposition 1 needs of the outer cell) takes the same
+//! routes with only the mass certified, which the direct formulas nearly always manage.
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
+use super::gauss_bound::{PolygonReach, gauss7};
 use super::gaussian::WhitenedMoments;
+use super::gaussian_recursion::{Wanted, recursion_moments};
 use super::quadrature;
-
-/// Abscissae of the 7-point Kronrod extension of the 3-point Gauss rule on [-1, 1]:
-/// non-negative half, largest first, the last one the centre. Nodes 1 and 3 are Gauss nodes.
-pub(crate) const K7_NODES: [f64; 4] = [
-    0.960_491_268_708_020_3,
-    0.774_596_669_241_483_4,
-    0.434_243_749_346_802_6,
-    0.0,
-];
-
-/// Kronrod weights matching [`K7_NODES`].
-pub(crate) const K7_WEIGHTS: [f64; 4] = [
-    0.104_656_226_026_467_27,
-    0.268_488_089_868_333_44,
-    0.401_397_414_775_962_2,
-    0.450_916_538_658_474_14,
-];
-
-/// Weights of the 3-point Gauss rule on nodes 1 and 3 of [`K7_NODES`].
-pub(crate) const G3_WEIGHTS: [f64; 2] = [5.0 / 9.0, 8.0 / 9.0];
-
-/// The 7 nodes on [-1, 1] with their K7 and G3 weights (0 off the Gauss nodes).
-pub(crate) fn k7_rule() -> [(f64, f64, f64); 7] {
-    let mut rule = [(0.0, 0.0, 0.0); 7];
-    for k in 0..4 {
-        let wg = match k {
-            1 => G3_WEIGHTS[0],
-            3 => G3_WEIGHTS[1],
-            _ => 0.0,
-        };
-        rule[k] = (-K7_NODES[k], K7_WEIGHTS[k], wg);
-        rule[6 - k] = (K7_NODES[k], K7_WEIGHTS[k], wg);
-    }
-    rule
-}
 
 /// Number of edge integrands: mass share, ∫w ds, ∫(x − oₓ)w ds, ∫(y − o_y)w ds.
 const K: usize = 4;
@@ -94,31 +67,73 @@ impl Edge {
         [self.h * g, e, (p.x - self.o.x) * e, (p.y - self.o.y) * e]
     }
 
-    /// The K7 values, |K7 − G3| error estimates and K7 integrals of |f| over the edge.
-    fn k7(&self) -> ([f64; K], [f64; K], [f64; K]) {
-        let half = 0.5 * self.len;
-        let (mut kron, mut gauss, mut abs) = ([0.0; K], [0.0; K], [0.0; K]);
-        for (x, wk, wg) in k7_rule() {
-            let f = self.integrands(half * (1.0 + x));
+    /// The 7-point Gauss values over the edge in `pieces` equal pieces, rigorous bounds on
+    /// their errors ([`gauss_bound`](super::gauss_bound)) and the rule's integrals of |f|.
+    fn gauss7(&self, pieces: usize, reach: &PolygonReach) -> ([f64; K], [f64; K], [f64; K]) {
+        let half = 0.5 * self.len / pieces as f64;
+        let (mut value, mut err, mut abs) = ([0.0; K], [0.0; K], [0.0; K]);
+        for p in 0..pieces {
+            let t_mid = half * (2 * p + 1) as f64;
+            let mut w_mid = 0.0;
+            for (x, w) in gauss7() {
+                let f = self.integrands(t_mid + half * x);
+                if x == 0.0 {
+                    w_mid = f[1];
+                }
+                for c in 0..K {
+                    value[c] += w * f[c];
+                    abs[c] += w * f[c].abs();
+                }
+            }
+            let bound = self.rule_bound(t_mid, half, w_mid, reach);
             for c in 0..K {
-                kron[c] += wk * f[c];
-                gauss[c] += wg * f[c];
-                abs[c] += wk * f[c].abs();
+                err[c] += bound[c];
             }
         }
-        let mut err = [0.0; K];
         for c in 0..K {
-            err[c] = ((kron[c] - gauss[c]) * half).abs();
-            kron[c] *= half;
+            value[c] *= half;
             abs[c] *= half;
+            err[c] *= half;
         }
-        (kron, err, abs)
+        (value, err, abs)
+    }
+
+    /// The bounds of [`gauss7`](Self::gauss7) on one piece, centred at arc length `t_mid`
+    /// with half-length `half`, `w_mid` the weight there, before the scaling by `half`.
+    fn rule_bound(&self, t_mid: f64, half: f64, w_mid: f64, reach: &PolygonReach) -> [f64; K] {
+        let (c, h) = (self.a + self.u * t_mid, self.u * half);
+        reach
+            .ellipses(c, h, w_mid)
+            .into_iter()
+            .flatten()
+            .map(|e| {
+                let (bx, by) = e.offsets(c, h, self.o);
+                // |g(u)| = |∫₀^½ e^{−tu} dt| ≤ ½ max(1, |e^{−u/2}|) on the ellipse.
+                [
+                    self.h.abs() * 0.5 * e.weight.max(1.0),
+                    e.weight,
+                    bx * e.weight,
+                    by * e.weight,
+                ]
+                .map(|m| e.tail * m)
+            })
+            .fold([f64::INFINITY; K], |acc, b| {
+                [0, 1, 2, 3].map(|c| acc[c].min(b[c]))
+            })
+    }
+
+    /// The whole-edge bound of [`gauss7`](Self::gauss7) with one piece, without the rule.
+    fn one_piece_bound(&self, reach: &PolygonReach) -> [f64; K] {
+        let half = 0.5 * self.len;
+        let mid = self.a + self.u * half;
+        let w_mid = (-0.5 * mid.coords.norm_squared()).exp();
+        self.rule_bound(half, half, w_mid, reach).map(|b| b * half)
     }
 }
 
 /// Sums over the edges of a polygon: signed values as the formulas use them, the rules'
 /// error estimates and integrals of the absolute integrands.
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 struct Sums {
     mass: f64,
     /// Σ u_y ∫w, Σ u_x ∫w, Σ u_y ∫(x − oₓ)w, Σ u_x ∫(y − o_y)w, Σ u_y ∫(y − o_y)w.
@@ -132,6 +147,12 @@ struct Sums {
 }
 
 impl Sums {
+    /// Takes back an edge's [`add`](Self::add), to put it in again more finely.
+    fn remove(&mut self, e: &Edge, value: &[f64; K], err: &[f64; K], abs: &[f64; K]) {
+        let neg = |x: &[f64; K]| x.map(|v| -v);
+        self.add(e, &neg(value), &neg(err), &neg(abs));
+    }
+
     fn add(&mut self, e: &Edge, value: &[f64; K], err: &[f64; K], abs: &[f64; K]) {
         self.mass += value[0];
         self.w_dy += e.u.y * value[1];
@@ -148,13 +169,13 @@ impl Sums {
 
 /// Moments about o from the sums, and bounds on the errors of the mass, of the first moment
 /// and of the second-moment matrix (entry-wise).
-struct Assembled {
-    mass: f64,
-    first: Vector2<f64>,
-    second: Matrix2<f64>,
-    err_mass: f64,
-    err_first: f64,
-    err_second: f64,
+pub(crate) struct Assembled {
+    pub(crate) mass: f64,
+    pub(crate) first: Vector2<f64>,
+    pub(crate) second: Matrix2<f64>,
+    pub(crate) err_mass: f64,
+    pub(crate) err_first: f64,
+    pub(crate) err_second: f64,
 }
 
 fn assemble(s: &Sums, o: &Point2<f64>, rounding: f64) -> Assembled {
@@ -185,7 +206,7 @@ fn assemble(s: &Sums, o: &Point2<f64>, rounding: f64) -> Assembled {
 /// Whether the bounds meet the fan's guarantee: mass within ε·m/4, first moment within
 /// ε·m·L/4, second moments within ε·m·L²/4 (L the polygon's radius about o), which keeps the
 /// centroid within ε·L and the central moment within about ε·m·L².
-fn meets(a: &Assembled, rel_tol: f64, size: f64) -> bool {
+pub(crate) fn meets(a: &Assembled, rel_tol: f64, size: f64) -> bool {
     let budget = 0.25 * rel_tol * a.mass;
     a.mass > 0.0
         && a.err_mass <= budget
@@ -204,6 +225,32 @@ pub(crate) fn boundary_moments(
     o: Point2<f64>,
     rel_tol: f64,
 ) -> Option<WhitenedMoments> {
+    boundary(n, &vertex, o, rel_tol, Wanted::All).map(|(a, about)| finish(&a, about))
+}
+
+/// The mass alone of $e^{-|z|^2/2}$ over the polygon, to a relative `rel_tol`, by the same
+/// routes as [`boundary_moments`] with only the mass certified (the recursion then carries
+/// only its l = 0 chain, a third of the work). `None` as there.
+pub(crate) fn boundary_mass(
+    n: usize,
+    vertex: impl Fn(usize) -> Point2<f64>,
+    o: Point2<f64>,
+    rel_tol: f64,
+) -> Option<f64> {
+    boundary(n, &vertex, o, rel_tol, Wanted::Mass).map(|(a, _)| a.mass)
+}
+
+/// The routes in turn: the recursion for small cells, the direct formulas by the 7-point
+/// rule (whole edges, then quarters if the rule's bound is what fails), the recursion for
+/// medium cells the direct formulas lose to cancellation, adaptive Gauss–Kronrod. Returns
+/// the moments with the point they are taken about.
+fn boundary(
+    n: usize,
+    vertex: &impl Fn(usize) -> Point2<f64>,
+    o: Point2<f64>,
+    rel_tol: f64,
+    wanted: Wanted,
+) -> Option<(Assembled, Point2<f64>)> {
     if n < 3 {
         return None;
     }
@@ -223,36 +270,96 @@ pub(crate) fn boundary_moments(
             o,
         })
     };
-    let size = (0..n)
-        .map(|k| (vertex(k) - o).norm())
-        .fold(0.0_f64, f64::max);
+    let size = radius_about(n, vertex, o);
     // Relative rounding of one edge's share (a 7-term rule of values a few ulps off) and of
     // summing n of them.
     let rounding = (16 + n) as f64 * f64::EPSILON;
-    // Small cells: the cancellation-free recursion first.
-    if size <= SERIES_MAX_SIZE
-        && let Some(w) = recursion_moments(n, &vertex, o, size, rel_tol)
-    {
-        return Some(w);
+    // The recursion takes its moments about the centre of the bounding box, where the
+    // polygon's radius (which sets the truncation order) is smallest or nearly so.
+    let (lo, hi) = (1..n)
+        .map(vertex)
+        .fold((vertex(0), vertex(0)), |(lo, hi), v| {
+            (lo.inf(&v), hi.sup(&v))
+        });
+    let centre = nalgebra::center(&lo, &hi);
+    let centre_size = radius_about(n, vertex, centre);
+    let recursion = |limit: f64| {
+        (centre_size <= limit)
+            .then(|| recursion_moments(n, vertex, centre, centre_size, rel_tol, wanted))
+            .flatten()
+            .map(|a| (a, centre))
+    };
+    // Small cells lose their second moments to cancellation in the direct formulas, so they
+    // take the recursion first; the mass alone never needs it first.
+    let tried_first = wanted == Wanted::All && centre_size <= SERIES_FIRST_SIZE;
+    if tried_first && let Some(a) = recursion(SERIES_FIRST_SIZE) {
+        return Some(a);
     }
-    // First pass: the cheap 7-point rule on every edge.
+    let certified = |sums: &Sums| {
+        let mut a = assemble(sums, &o, rounding);
+        if wanted == Wanted::Mass {
+            (a.err_first, a.err_second) = (0.0, 0.0);
+        }
+        meets(&a, rel_tol, size).then_some((a, o))
+    };
+    let reach = PolygonReach::new(o, size);
     let mut sums = Sums::default();
+    let mut perimeter = 0.0;
     for k in 0..n {
         if let Some(e) = edge(k) {
-            let (v, err, abs) = e.k7();
+            let (v, err, abs) = e.gauss7(1, &reach);
             sums.add(&e, &v, &err, &abs);
+            perimeter += e.len;
         }
     }
-    let first = assemble(&sums, &o, rounding);
-    if meets(&first, rel_tol, size) {
-        return Some(finish(&first, o));
+    if let Some(a) = certified(&sums) {
+        return Some(a);
     }
+    // Should the rule's bounds be what fails, integrate again in pieces the edges whose bound
+    // exceeds their share of the budget (the bound falls like the 14th power of the piece).
+    let rule_free = Sums {
+        err: [0.0; K],
+        ..sums
+    };
+    let first = assemble(&sums, &o, rounding);
+    if first.mass > 0.0 && certified(&rule_free).is_some() {
+        let on = o.coords.abs().max();
+        let budget = 0.25 * rel_tol * first.mass;
+        let limit = [
+            budget / ((1.0 + on) * (1.0 + on)),
+            budget * size / (1.0 + on),
+            budget * size * size,
+            budget * size * size,
+        ];
+        for k in 0..n {
+            let Some(e) = edge(k) else { continue };
+            let share = 0.5 * e.len / perimeter;
+            let coarse = |err: &[f64; K]| (0..K).any(|c| err[c] > share * limit[c]);
+            if !coarse(&e.one_piece_bound(&reach)) {
+                continue;
+            }
+            let (v, err, abs) = e.gauss7(1, &reach);
+            sums.remove(&e, &v, &err, &abs);
+            let mut finer = e.gauss7(4, &reach);
+            if coarse(&finer.1) {
+                finer = e.gauss7(16, &reach);
+            }
+            sums.add(&e, &finer.0, &finer.1, &finer.2);
+        }
+        if let Some(a) = certified(&sums) {
+            return Some(a);
+        }
+    }
+    if !tried_first && let Some(a) = recursion(SERIES_FALLBACK_SIZE) {
+        return Some(a);
+    }
+    let first = assemble(&sums, &o, rounding);
     if !(first.mass > 0.0) {
         return None;
     }
-    // Second pass: adaptive Gauss–Kronrod (7/15) per edge, asked for the relative tolerance
-    // that the first pass's sums say the bound needs (or the rounding floor), and charged its
-    // own error estimates.
+    // Last: adaptive Gauss–Kronrod (7/15) per edge, asked for the relative tolerance that the
+    // sums so far say the bound needs (or the rounding floor), and charged its own error
+    // estimates.
     let (m, on, a) = (first.mass, o.coords.abs().max(), &sums.abs);
     let budget = 0.25 * rel_tol * m;
     let t = [
@@ -275,165 +382,26 @@ pub(crate) fn boundary_moments(
             sums.add(&e, &v, &err, &abs);
         }
     }
-    let second = assemble(&sums, &o, rounding);
-    meets(&second, rel_tol, size).then(|| finish(&second, o))
+    certified(&sums)
 }
 
-/// Cells up to this whitened radius take [`recursion_moments`] first: for them the direct
-/// formulas lose the second moments to cancellation (their terms are of the size of the mass,
-/// the result of the size of mass × radius²).
-const SERIES_MAX_SIZE: f64 = 0.5;
-
-/// Highest power of ξ = x − oₓ that [`recursion_moments`] may keep.
-const SERIES_ORDER: usize = 18;
-
-/// Array length for the recursion's tables (powers 0..=SERIES_ORDER + 2).
-const SERIES_LEN: usize = SERIES_ORDER + 3;
-
-/// The smallest truncation order J (even, 6..=SERIES_ORDER + 2) whose truncation error,
-/// carried down the recursion, stays below a tenth of the budgets of [`meets`] for a polygon
-/// of mass at least `mass_low`, mass bound `mass_bound`, radius `size` about o. The
-/// certificate in [`recursion_moments`] still charges the truncation in full; this only
-/// avoids carrying powers that cannot matter.
-fn series_order(size: f64, ox: f64, mass_bound: f64, mass_low: f64, rel_tol: f64) -> usize {
-    let budget = 0.025 * rel_tol * mass_low;
-    let limit = [budget, budget * size, budget * size * size];
-    let mut order = 6;
-    while order < SERIES_ORDER + 2 {
-        let fits = (0..3).all(|l| {
-            let mut e = [0.0; SERIES_LEN];
-            e[order] = size.powi((order + l) as i32) * mass_bound;
-            e[order - 1] = size.powi((order - 1 + l) as i32) * mass_bound;
-            for k in (0..order - 1).rev() {
-                e[k] = (ox * e[k + 1] + e[k + 2]) / (k + 1) as f64;
-            }
-            // A_{k,l} with k + l ≤ 2 enter the moments of order k + l.
-            (0..3 - l).all(|k| e[k] <= limit[k + l])
-        });
-        if fits {
-            return order;
-        }
-        order += 2;
-    }
-    SERIES_ORDER + 2
+/// The polygon's radius about o: its farthest vertex.
+fn radius_about(n: usize, vertex: &impl Fn(usize) -> Point2<f64>, o: Point2<f64>) -> f64 {
+    (0..n)
+        .map(|k| (vertex(k) - o).norm())
+        .fold(0.0_f64, f64::max)
 }
 
-/// Moments of a small polygon about o through the downward recursion
-/// $(k+1)A_{k,l} = B_{k+1,l} + o_x A_{k+1,l} + A_{k+2,l}$ for
-/// $A_{k,l} = \int_P \xi^k\eta^l w$ ($\xi = x - o_x$, $\eta = y - o_y$), with
-/// $B_{j,l} = \oint \xi^j\eta^l w\,dy$ from the 15-point Kronrod rule along the edges (its
-/// embedded 7-point Gauss rule, exact to degree 13, gives the error estimate). It follows from
-/// $\partial_x[\xi^{k+1}\eta^l w] = (k+1)\xi^k\eta^l w - x\,\xi^{k+1}\eta^l w$; every term is
-/// of the size of the result, so small cells lose nothing to cancellation. The recursion
-/// starts from $A \approx 0$ beyond an order J chosen from the cell's size ([`series_order`]),
-/// charged its bound $|A_{k,l}| \le \rho^{k+l} M$ (ρ the radius about o, M a bound on the
-/// mass), and carries that and the rule's error estimates down to the moments.
-fn recursion_moments(
-    n: usize,
-    vertex: &impl Fn(usize) -> Point2<f64>,
-    o: Point2<f64>,
-    size: f64,
-    rel_tol: f64,
-) -> Option<WhitenedMoments> {
-    let mut area2 = 0.0;
-    for k in 0..n {
-        let (a, c) = (vertex(k), vertex((k + 1) % n));
-        area2 += (a.x - o.x) * (c.y - o.y) - (a.y - o.y) * (c.x - o.x);
-    }
-    if !(area2 > 0.0) {
-        return None;
-    }
-    // w ≤ e^{−d²/2} on the polygon, d ≥ |o| − ρ its distance from the weight's centre, and
-    // w ≥ e^{−(|o| + ρ)²/2}.
-    let on = o.coords.norm();
-    let reach = (on - size).max(0.0);
-    let mass_bound = 0.5 * area2 * (-0.5 * reach * reach).exp();
-    let mass_low = 0.5 * area2 * (-0.5 * (on + size) * (on + size)).exp();
-    let ox = o.x.abs();
-    let order = series_order(size, ox, mass_bound, mass_low, rel_tol);
-    // b[l][j] = B_{j,l} for j = 0..=order (j = 0 unused), with error estimates.
-    let mut b = [[0.0; SERIES_LEN]; 3];
-    let mut be = [[0.0; SERIES_LEN]; 3];
-    let rule = quadrature::kronrod_rule();
-    let rounding = (16 + n) as f64 * f64::EPSILON;
-    // size^j: |ξ|, |η| ≤ ρ on every edge (distance to o is convex along a segment).
-    let mut size_pow = [1.0; SERIES_LEN + 2];
-    for j in 1..SERIES_LEN + 2 {
-        size_pow[j] = size_pow[j - 1] * size;
-    }
-    for k in 0..n {
-        let (a, c) = (vertex(k), vertex((k + 1) % n));
-        let d = c - a;
-        if d.y == 0.0 {
-            continue;
-        }
-        let half = 0.5;
-        // K15 sums and K15 − G7 sums of ξ^j η^l w.
-        let (mut kron, mut diff) = ([[0.0; SERIES_LEN]; 3], [[0.0; SERIES_LEN]; 3]);
-        let mut e_max = 0.0_f64;
-        for &(x, wk, wg) in &rule {
-            let p = a + d * (half * (1.0 + x));
-            let (xi, eta) = (p.x - o.x, p.y - o.y);
-            let e = (-0.5 * p.coords.norm_squared()).exp();
-            e_max = e_max.max(e);
-            // Powers of ξ in two interleaved chains (shorter dependency).
-            let mut xi_pow = [0.0; SERIES_LEN];
-            let xi2 = xi * xi;
-            xi_pow[0] = 1.0;
-            xi_pow[1] = xi;
-            for j in 2..=order {
-                xi_pow[j] = xi_pow[j - 2] * xi2;
-            }
-            let pw = &xi_pow[1..=order];
-            let mut le = e;
-            for l in 0..3 {
-                let (ck, cd) = (wk * le, (wk - wg) * le);
-                for ((k, d), &p) in kron[l][1..=order]
-                    .iter_mut()
-                    .zip(diff[l][1..=order].iter_mut())
-                    .zip(pw)
-                {
-                    *k += ck * p;
-                    *d += cd * p;
-                }
-                le *= eta;
-            }
-        }
-        // ∮ f dy over the edge = d_y ∫₀¹ f dt; the rule ran on [0, 1] with half-width ½.
-        // Rounding is charged on Σ wₖ|f| ≤ 2 ρ^{j+l} max w (the weights sum to 2).
-        let scale = d.y * half;
-        for l in 0..3 {
-            for j in 1..=order {
-                b[l][j] += scale * kron[l][j];
-                be[l][j] += (scale * diff[l][j]).abs()
-                    + rounding * (scale * 2.0 * size_pow[j + l] * e_max).abs();
-            }
-        }
-    }
-    // a[l][k], e[l][k] for k = 0..=order.
-    let mut a = [[0.0; SERIES_LEN]; 3];
-    let mut e = [[0.0; SERIES_LEN]; 3];
-    for l in 0..3 {
-        e[l][order] = size_pow[order + l] * mass_bound;
-        e[l][order - 1] = size_pow[order - 1 + l] * mass_bound;
-        for k in (0..order - 1).rev() {
-            let next2 = if k + 2 < order - 1 { a[l][k + 2] } else { 0.0 };
-            a[l][k] = (b[l][k + 1] + o.x * a[l][k + 1] + next2) / (k + 1) as f64;
-            e[l][k] = (be[l][k + 1] + ox * e[l][k + 1] + e[l][k + 2]) / (k + 1) as f64
-                + 4.0 * f64::EPSILON * a[l][k].abs();
-        }
-    }
-    let m = a[0][0];
-    let assembled = Assembled {
-        mass: m,
-        first: Vector2::new(a[0][1], a[1][0]),
-        second: Matrix2::new(a[0][2], a[1][1], a[1][1], a[2][0]),
-        err_mass: e[0][0],
-        err_first: e[0][1].max(e[1][0]),
-        err_second: e[0][2].max(e[1][1]).max(e[2][0]),
-    };
-    meets(&assembled, rel_tol, size).then(|| finish(&assembled, o))
-}
+/// Cells up to this whitened radius (about their bounding box's centre) take
+/// [`recursion_moments`] first for all moments: for them the direct formulas lose the second
+/// moments to cancellation (their terms are of the size of the mass, the result of the size
+/// of mass × radius²). Larger cells try the cheaper direct formulas first; measured on the
+/// planner's cells, 0.2 does the least work.
+const SERIES_FIRST_SIZE: f64 = 0.2;
+
+/// Cells up to this whitened radius that the direct formulas cannot certify try the recursion
+/// before the adaptive rule (its truncation order is then still within reach).
+const SERIES_FALLBACK_SIZE: f64 = 1.0;
 
 fn finish(a: &Assembled, o: Point2<f64>) -> WhitenedMoments {
     let d = a.first / a.mass;
@@ -447,26 +415,6 @@ fn finish(a: &Assembled, o: Point2<f64>) -> WhitenedMoments {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn k7_is_exact_to_degree_11_and_g3_to_5() {
-        for d in 0..=11 {
-            let exact = if d % 2 == 0 {
-                2.0 / (d as f64 + 1.0)
-            } else {
-                0.0
-            };
-            let (mut k, mut g) = (0.0, 0.0);
-            for (x, wk, wg) in k7_rule() {
-                k += wk * x.powi(d);
-                g += wg * x.powi(d);
-            }
-            assert!((k - exact).abs() < 1e-15, "K7 degree {d}: {k} vs {exact}");
-            if d <= 5 {
-                assert!((g - exact).abs() < 1e-15, "G3 degree {d}: {g} vs {exact}");
-            }
-        }
-    }
 
     use crate::coverage::density::fan_moments;
     use crate::coverage::{Density, Gaussian, Moments};
@@ -530,6 +478,29 @@ mod tests {
             used > 155,
             "boundary path used on {used} of 200 paper cells"
         );
+    }
+
+    #[test]
+    fn mass_route_agrees_with_all_moments_and_the_fan() {
+        // Star-shaped cells from planner size (whitened radius ≈ 0.005) up, near and far.
+        let mut rng = StdRng::seed_from_u64(13);
+        let g = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt()).unwrap();
+        for trial in 0..300 {
+            let c = Point2::new(rng.random_range(-6.0..14.0), rng.random_range(-6.0..14.0));
+            let r = 10f64.powf(rng.random_range(-1.6..0.5));
+            let n = rng.random_range(3..40);
+            let v = star(&mut rng, c, r, n, trial % 2 == 0);
+            let z = |k: usize| g.whiten(&v[k]);
+            let fan = fan_moments(&g, &c, &v, 1e-12).unwrap().mass();
+            let alone = g.polygon_mass(&c, &v, 1e-10).unwrap();
+            let all = g.polygon_moments(&c, &v, 1e-10).unwrap().mass();
+            assert!((alone - fan).abs() <= 1.1e-10 * fan, "{alone} vs fan {fan}");
+            assert!((all - fan).abs() <= 1.1e-10 * fan, "{all} vs fan {fan}");
+            if let Some(m) = boundary_mass(n, z, g.whiten(&c), 1e-10) {
+                let scale = g.weight() * 12.5;
+                assert!((m * scale - fan).abs() <= 1.1e-10 * fan);
+            }
+        }
     }
 
     #[test]

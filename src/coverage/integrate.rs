@@ -1,5 +1,7 @@
 //! Moments of a density over a star-shaped region, by fanning it into triangles.
 
+use nalgebra::Point2;
+
 use super::density::Density;
 use super::moments::Moments;
 use super::region::StarShaped;
@@ -53,13 +55,63 @@ where
     R: StarShaped + ?Sized,
     D: Density + ?Sized,
 {
+    match checked(region, rel_tol)? {
+        Some((center, v)) => density.polygon_moments(&center, v, rel_tol),
+        None => Ok(Moments::zero()),
+    }
+}
+
+/// The mass $\int_R \varphi$ of `density` over `region`, to the default relative tolerance
+/// [`DEFAULT_REL_TOL`]: what [`moments`] gives as [`Moments::mass`], often cheaper (the
+/// [`Gaussian`](super::Gaussian) skips the first and second moments). Errors as
+/// [`moments_with_tolerance`].
+///
+/// ```
+/// use coverage_control::coverage::{Gaussian, mass, moments};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use nalgebra::Point2;
+///
+/// let cell = ConvexPolygon::rectangle(Point2::new(1.0, 1.0), Point2::new(2.0, 1.5))?;
+/// let phi = Gaussian::isotropic(Point2::new(2.0, 2.0), 12.5_f64.sqrt())?;
+/// let m = mass(&cell, &phi)?;
+/// assert!((m - moments(&cell, &phi)?.mass()).abs() <= 1e-10 * m);
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn mass<R, D>(region: &R, density: &D) -> Result<f64>
+where
+    R: StarShaped + ?Sized,
+    D: Density + ?Sized,
+{
+    mass_with_tolerance(region, density, DEFAULT_REL_TOL)
+}
+
+/// The mass of `density` over `region` with relative tolerance `rel_tol` (error at most
+/// about `rel_tol` × the mass), through [`Density::polygon_mass`]. Errors as
+/// [`moments_with_tolerance`].
+pub fn mass_with_tolerance<R, D>(region: &R, density: &D, rel_tol: f64) -> Result<f64>
+where
+    R: StarShaped + ?Sized,
+    D: Density + ?Sized,
+{
+    match checked(region, rel_tol)? {
+        Some((center, v)) => density.polygon_mass(&center, v, rel_tol),
+        None => Ok(0.0),
+    }
+}
+
+/// A region's star centre and boundary, checked.
+type Checked<'a> = (Point2<f64>, &'a [Point2<f64>]);
+
+/// The checks both entry points share: a positive tolerance, a finite star centre and finite
+/// vertices. `None` for a region with fewer than three vertices.
+fn checked<R: StarShaped + ?Sized>(region: &R, rel_tol: f64) -> Result<Option<Checked<'_>>> {
     if !(rel_tol.is_finite() && rel_tol > 0.0) {
         ensure_positive("relative tolerance", rel_tol)?;
     }
     let v = region.boundary();
     let n = v.len();
     if n < 3 {
-        return Ok(Moments::zero());
+        return Ok(None);
     }
     let center = region.star_center();
     if !(center.x.is_finite() && center.y.is_finite()) {
@@ -73,7 +125,7 @@ where
     {
         ensure_finite_point(format!("vertex {k}"), p)?;
     }
-    density.polygon_moments(&center, v, rel_tol)
+    Ok(Some((center, v)))
 }
 
 #[cfg(test)]

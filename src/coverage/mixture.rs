@@ -71,4 +71,17 @@ impl Density for GaussianMixture {
         }
         Ok(total)
     }
+
+    fn polygon_mass(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+    ) -> Result<f64> {
+        let mut total = 0.0;
+        for g in &self.components {
+            total += g.polygon_mass(center, boundary, rel_tol)?;
+        }
+        Ok(total)
+    }
 }

@@ -25,11 +25,13 @@
 //! - [`Gaussian`] (and each component of a [`GaussianMixture`]): whitening maps the triangle to
 //!   one where the weight is $e^{-|z|^2/2}$; one coordinate is integrated in closed form (erf),
 //!   the other by adaptive Gauss–Kronrod (7/15) until |Kronrod − Gauss| ≤ ε on every moment.
-//!   A whole cell is first tried in one pass over its edges (Green's theorem, one exponential
-//!   per node; for small cells a cancellation-free recursion over the powers of the offset
-//!   from the cell's centre); that result is kept only if its propagated error bound (rule
-//!   estimates, truncation and rounding) meets the guarantee above, with a margin of 4, and
-//!   the fan is used otherwise.
+//!   A whole cell is first tried in one pass over its edges (Green's theorem, the 7-point
+//!   Gauss rule with one exponential per node; for small cells a cancellation-free recursion
+//!   over the powers of the offset from the cell's centre). The rule's error there is bounded
+//!   rigorously, on a Bernstein ellipse around each edge (the integrands are entire), and
+//!   that result is kept only if its propagated bound (rule, truncation and rounding) meets
+//!   the guarantee above with a margin of 4; otherwise an adaptive rule, and last the fan.
+//!   [`mass`] certifies the mass alone, which on small cells costs a third of all moments.
 //! - [`GridDensity`]: exact to rounding (clipped against the grid cells, integrated by a rule
 //!   exact for the bilinear integrand).
 //! - Any other density ([`FnDensity`], or a type that keeps the default hook): global adaptive
@@ -39,8 +41,9 @@
 //!   sampling method; a negative or non-finite value fails with
 //!   [`Error::InvalidDensity`](crate::Error::InvalidDensity).
 //!
-//! The error estimates |Kronrod − Gauss| bound the error of the weaker rule, so the returned
-//! (Kronrod) values are in practice far more accurate than ε. A tolerance that cannot be
+//! Where the error is estimated rather than bounded, by |Kronrod − Gauss|, the estimate is
+//! that of the weaker rule, so the returned (Kronrod) values are in practice far more accurate
+//! than ε. A tolerance that cannot be
 //! reached within the subdivision budget fails with
 //! [`Error::NoConvergence`](crate::Error::NoConvergence) rather than returning a worse value.
 //! The hot paths (uniform, Gaussian, grid) allocate nothing; the generic cubature reuses a
@@ -55,8 +58,10 @@ mod cost;
 mod cubature;
 mod density;
 mod fn_density;
+mod gauss_bound;
 mod gaussian;
 mod gaussian_boundary;
+mod gaussian_recursion;
 mod grid;
 mod integrate;
 mod mixture;
@@ -65,7 +70,9 @@ mod quadrature;
 mod region;
 mod uniform;
 
-pub use bound::{centroid_error_bound, centroid_error_bound_from_moments};
+pub use bound::{
+    centroid_error_bound, centroid_error_bound_from_masses, centroid_error_bound_from_moments,
+};
 pub use cost::{
     coverage_cost, expected_cell_cost, expected_cost, expected_cost_gradient,
     expected_cost_gradient_from_moments,
@@ -74,7 +81,7 @@ pub use density::{Density, Triangle};
 pub use fn_density::{FnDensity, from_fn};
 pub use gaussian::Gaussian;
 pub use grid::GridDensity;
-pub use integrate::{DEFAULT_REL_TOL, moments, moments_with_tolerance};
+pub use integrate::{DEFAULT_REL_TOL, mass, mass_with_tolerance, moments, moments_with_tolerance};
 pub use mixture::GaussianMixture;
 pub use moments::Moments;
 pub use region::StarShaped;

@@ -102,8 +102,13 @@ pub trait ObservationModel {
     /// # Errors
     /// [`Error::NonFinite`] for a non-finite component (and whatever a model adds).
     fn validate_measurement(&self, z: &Vector2<f64>, index: usize) -> Result<()> {
-        ensure_finite(format!("observation {index} component 0"), z.x)?;
-        ensure_finite(format!("observation {index} component 1"), z.y)?;
+        // Messages are only formatted for a bad value: this runs for every observation.
+        if !z.x.is_finite() {
+            ensure_finite(format!("observation {index} component 0"), z.x)?;
+        }
+        if !z.y.is_finite() {
+            ensure_finite(format!("observation {index} component 1"), z.y)?;
+        }
         Ok(())
     }
 
@@ -251,8 +256,12 @@ impl ObservationModel for RangeBearing {
 
     /// Range and bearing must be finite and the range not negative.
     fn validate_measurement(&self, z: &Vector2<f64>, index: usize) -> Result<()> {
-        ensure_finite(format!("observation {index} range"), z.x)?;
-        ensure_finite(format!("observation {index} bearing"), z.y)?;
+        if !z.x.is_finite() {
+            ensure_finite(format!("observation {index} range"), z.x)?;
+        }
+        if !z.y.is_finite() {
+            ensure_finite(format!("observation {index} bearing"), z.y)?;
+        }
         if z.x < 0.0 {
             return Err(Error::Negative {
                 what: format!("observation {index} range"),

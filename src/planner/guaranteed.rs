@@ -8,8 +8,8 @@ use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{
-    DEFAULT_REL_TOL, Density, Moments, centroid_error_bound_from_moments, expected_cell_cost,
-    moments_with_tolerance,
+    DEFAULT_REL_TOL, Density, Moments, centroid_error_bound_from_masses, expected_cell_cost,
+    mass_with_tolerance, moments_with_tolerance,
 };
 use crate::error::{Error, Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
@@ -217,6 +217,9 @@ struct Shared<'a, D> {
     density: &'a D,
     options: &'a GuaranteedCoverageOptions,
     disks: &'a [Disk],
+    /// The team's ordinary Voronoi cells about the disk centres, computed once in a step in
+    /// which some robot's gV cell is empty (its fallback target).
+    voronoi: Option<&'a [Cell]>,
 }
 
 /// One robot's coverage quantities for a step (everything but the momentum update).
@@ -235,6 +238,11 @@ impl<D: Density> Shared<'_, D> {
         moments_with_tolerance(cell, self.density, self.options.moment_tolerance)
     }
 
+    /// The mass alone of a cell at the planner's accuracy (what Proposition 1 needs of dgV).
+    fn mass(&self, cell: &Cell) -> Result<f64> {
+        mass_with_tolerance(cell, self.density, self.options.moment_tolerance)
+    }
+
     /// Robot `i`'s share of step 4 from its cells, position covariance and look-ahead point.
     fn share(
         &self,
@@ -244,14 +252,14 @@ impl<D: Density> Shared<'_, D> {
         dgv: &Cell,
         covariance: &nalgebra::Matrix2<f64>,
     ) -> Result<Share> {
-        let (mg, md) = (self.moments(gv)?, self.moments(dgv)?);
-        let bound = centroid_error_bound_from_moments(&mg, &md, dgv.diameter())?;
+        let (mg, md) = (self.moments(gv)?, self.mass(dgv)?);
+        let bound = centroid_error_bound_from_masses(mg.mass(), md, dgv.diameter())?;
         let mean = self.disks[i].center();
         let expected = expected_cell_cost(&mg, &mean, covariance)?;
         let centroid = mg.centroid();
         let target = match centroid {
             Some(c) => c,
-            None => self.fallback_target(partitioner, i)?.unwrap_or(mean),
+            None => self.fallback_target(i)?.unwrap_or(mean),
         };
         let lambda = self.options.centroid_error_weight;
         let bound_gradient = if lambda > 0.0 {
@@ -271,14 +279,11 @@ impl<D: Density> Shared<'_, D> {
     /// Where a robot with an empty gV cell heads: the centroid of its ordinary Voronoi cell
     /// about the disk centres, the best guess of its true cell, whose centroid lies on its own
     /// side of every neighbour and so moves crowded robots apart.
-    fn fallback_target(
-        &self,
-        partitioner: &mut Partitioner,
-        i: usize,
-    ) -> Result<Option<Point2<f64>>> {
-        let sites: Vec<Point2<f64>> = self.disks.iter().map(Disk::center).collect();
-        let cell = partitioner.voronoi_cell(i, self.region, &sites)?;
-        Ok(self.moments(&cell)?.centroid())
+    fn fallback_target(&self, i: usize) -> Result<Option<Point2<f64>>> {
+        match self.voronoi.and_then(|cells| cells.get(i)) {
+            Some(cell) => Ok(self.moments(cell)?.centroid()),
+            None => Ok(None),
+        }
     }
 
     /// Proposition 1 bound of robot `i` with its centre moved to `centre`, from its own cells.
@@ -293,8 +298,8 @@ impl<D: Density> Shared<'_, D> {
         let tol = self.options.arc_tolerance;
         let g = partitioner.guaranteed_cell(i, self.region, &moved, tol)?;
         let d = partitioner.dual_guaranteed_cell(i, self.region, &moved, tol)?;
-        let (mg, md) = (self.moments(&g)?, self.moments(&d)?);
-        centroid_error_bound_from_moments(&mg, &md, d.diameter())
+        let (mg, md) = (self.mass(&g)?, self.mass(&d)?);
+        centroid_error_bound_from_masses(mg, md, d.diameter())
     }
 
     /// Central-difference gradient of the bound in robot `i`'s centre; a side that would leave
@@ -440,11 +445,19 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             .iter()
             .map(|e| self.team.members[e.member].slam.position_covariance())
             .collect();
+        // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty.
+        let voronoi = if gv.iter().any(Cell::is_empty) {
+            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
+            Some(self.partitioner.voronoi_cells(&self.region, &sites)?)
+        } else {
+            None
+        };
         let shared = Shared {
             region: &self.region,
             density: &self.density,
             options: &self.options,
             disks,
+            voronoi: voronoi.as_deref(),
         };
         let shares = shares(&shared, &mut self.partitioner, gv, dgv, &covariances)?;
         let mut out = StepOutput::default();
