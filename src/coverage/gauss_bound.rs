@@ -1,12 +1,12 @@
-//! The 7-point Gauss–Legendre rule along a segment, with rigorous error bounds for integrands
-//! built from $w(z) = e^{-|z|^2/2}$ (whitened coordinates).
+//! The 5- and 7-point Gauss–Legendre rules along a segment, with rigorous error bounds for
+//! integrands built from $w(z) = e^{-|z|^2/2}$ (whitened coordinates).
 //!
 //! For a rule with positive weights summing to 2 that is exact to degree D, and f analytic
 //! inside the Bernstein ellipse $E_r$ (foci ±1, semi-axes $a = (r + 1/r)/2$,
 //! $b = (r - 1/r)/2$) with $|f| \le M_r$ there, the Chebyshev coefficients obey
 //! $|a_k| \le 2M_r r^{-k}$ and each $T_k$ with $k > D$ costs the rule at most
 //! $|\int T_k| + \sum_i w_i|T_k(x_i)| \le 2 + 2/(k^2 - 1)$, so
-//! $$\Big|\int_{-1}^{1} f - \sum_i w_i f(x_i)\Big| \le 4.03\,M_r\,\frac{r^{-(D+1)}}{1 - 1/r}.$$
+//! $$\Big|\int_{-1}^{1} f - \sum_i w_i f(x_i)\Big| \le 4.05\,M_r\,\frac{r^{-(D+1)}}{1 - 1/r}\quad(D \ge 9).$$
 //! Along the segment $p(s) = c + hs$ the weight is entire and, on $E_r$,
 //! $|w(p(s))| \le \exp(-|c|^2/2 + |c\cdot h|\,a + |h|^2 b^2/2)$ (the real part of
 //! $p\cdot p = |c|^2 + 2(c\cdot h)s + |h|^2s^2$ is at least $|c|^2 - 2|c\cdot h|a - |h|^2b^2$);
@@ -18,11 +18,29 @@ use nalgebra::{Point2, Vector2};
 use super::quadrature::{GAUSS_WEIGHTS, KRONROD_NODES};
 
 /// Degree to which the 7-point Gauss rule is exact.
-const DEGREE: i32 = 13;
+pub(crate) const DEGREE7: i32 = 13;
 
-/// The Chebyshev-tail constant: 2·(2 + 2/(14² − 1)) rounded up, times a little for the
-/// rounding of the bound itself.
-const TAIL_CONSTANT: f64 = 4.03 * (1.0 + 1e-12);
+/// Degree to which the 5-point Gauss rule is exact.
+pub(crate) const DEGREE5: i32 = 9;
+
+/// The Chebyshev-tail constant 2·(2 + 2/(k² − 1)) for the lowest k used (10, the 5-point
+/// rule), rounded up, times a little for the rounding of the bound itself.
+const TAIL_CONSTANT: f64 = 4.05 * (1.0 + 1e-12);
+
+/// The 5-point Gauss–Legendre rule on [-1, 1], from the closed forms of its nodes
+/// $\pm\tfrac13\sqrt{5 \mp 2\sqrt{10/7}}$, 0 and weights $(322 \pm 13\sqrt{70})/900$, 128/225.
+pub(crate) fn gauss5() -> [(f64, f64); 5] {
+    let (s, t) = ((10.0_f64 / 7.0).sqrt(), 70.0_f64.sqrt());
+    let (inner, outer) = ((5.0 - 2.0 * s).sqrt() / 3.0, (5.0 + 2.0 * s).sqrt() / 3.0);
+    let (w_inner, w_outer) = ((322.0 + 13.0 * t) / 900.0, (322.0 - 13.0 * t) / 900.0);
+    [
+        (-outer, w_outer),
+        (-inner, w_inner),
+        (0.0, 128.0 / 225.0),
+        (inner, w_inner),
+        (outer, w_outer),
+    ]
+}
 
 /// The 7-point Gauss–Legendre rule on [-1, 1]: the odd-indexed 15-point Kronrod nodes.
 pub(crate) fn gauss7() -> [(f64, f64); 7] {
@@ -38,7 +56,7 @@ pub(crate) fn gauss7() -> [(f64, f64); 7] {
 /// One Bernstein ellipse for the segment c + hs.
 #[derive(Clone, Copy)]
 pub(crate) struct Ellipse {
-    /// $4.03\,r^{-14}/(1 - 1/r)$: the rule's error per unit bound of the integrand.
+    /// $4.05\,r^{-(D+1)}/(1 - 1/r)$: the rule's error per unit bound of the integrand.
     pub(crate) tail: f64,
     /// The semi-axis a along the segment.
     pub(crate) a: f64,
@@ -47,9 +65,9 @@ pub(crate) struct Ellipse {
 }
 
 impl Ellipse {
-    fn new(r: f64, a: f64, weight: f64) -> Option<Self> {
+    fn new(r: f64, a: f64, weight: f64, degree: i32) -> Option<Self> {
         (r > 1.01 && r.is_finite() && weight.is_finite()).then(|| Self {
-            tail: TAIL_CONSTANT * r.powi(-(DEGREE + 1)) / (1.0 - 1.0 / r),
+            tail: TAIL_CONSTANT * r.powi(-(degree + 1)) / (1.0 - 1.0 / r),
             a,
             weight,
         })
@@ -95,6 +113,7 @@ impl PolygonReach {
         c: Point2<f64>,
         h: Vector2<f64>,
         w_c: f64,
+        degree: i32,
     ) -> [Option<Ellipse>; 2] {
         let (ch, hh) = (c.coords.dot(&h).abs(), h.norm_squared());
         // r solves |c·h| r/2 + |h|² r²/8 = E. With a = (r + 1/r)/2 and b < r/2 the exponent
@@ -106,12 +125,12 @@ impl PolygonReach {
         } else {
             (GROWTH + delta).exp() * (1.0 + 1e-14)
         };
-        let first = Ellipse::new(r, 0.5 * (r + 1.0 / r), w_c * extra);
+        let first = Ellipse::new(r, 0.5 * (r + 1.0 / r), w_c * extra, degree);
         // a = ρ/|h| exactly for r = a + √(a² − 1); the exponent is then at most
         // |c|ρ + ρ²/2 ≤ (|o| + ρ)ρ + ρ²/2, c lying within ρ of o.
         let a = self.size / hh.sqrt();
         let r = a + (a * a - 1.0).max(0.0).sqrt();
-        let second = Ellipse::new(r, a, w_c * self.growth);
+        let second = Ellipse::new(r, a, w_c * self.growth, degree);
         [first, second]
     }
 }
@@ -121,20 +140,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn gauss7_is_exact_to_degree_13() {
-        for d in 0..=15 {
-            let exact = if d % 2 == 0 {
-                2.0 / (d as f64 + 1.0)
-            } else {
-                0.0
-            };
-            let q: f64 = gauss7().iter().map(|&(x, w)| w * x.powi(d)).sum();
-            if d <= 13 {
-                assert!((q - exact).abs() < 1e-15, "degree {d}: {q} vs {exact}");
-            } else if d % 2 == 0 {
-                assert!((q - exact).abs() > 1e-6, "degree {d} should not be exact");
+    fn gauss_rules_are_exact_to_their_degree() {
+        let check = |rule: &[(f64, f64)], degree: i32| {
+            for d in 0..=degree + 2 {
+                let exact = if d % 2 == 0 {
+                    2.0 / (d as f64 + 1.0)
+                } else {
+                    0.0
+                };
+                let q: f64 = rule.iter().map(|&(x, w)| w * x.powi(d)).sum();
+                if d <= degree {
+                    assert!((q - exact).abs() < 1e-15, "degree {d}: {q} vs {exact}");
+                } else if d % 2 == 0 {
+                    assert!((q - exact).abs() > 1e-6, "degree {d} should not be exact");
+                }
             }
-        }
+        };
+        check(&gauss5(), DEGREE5);
+        check(&gauss7(), DEGREE7);
     }
 
     /// The bound covers the rule's true error (up to the reference's rounding).
@@ -165,7 +188,7 @@ mod tests {
             let rough: f64 = rule.iter().map(|&(x, w)| w * f(x)).sum();
             let w_c = (-0.5 * c.coords.norm_squared()).exp();
             let bound = PolygonReach::new(o, size)
-                .ellipses(c, h, w_c)
+                .ellipses(c, h, w_c, DEGREE7)
                 .into_iter()
                 .flatten()
                 .map(|e| {

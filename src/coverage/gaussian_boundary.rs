@@ -14,7 +14,7 @@
 //!   $\int_P (y-o_y)^2 w = m + \oint (y-o_y) w\,dx - o_y F_y$ and
 //!   $\int_P (x-o_x)(y-o_y) w = -\oint (y-o_y) w\,dy - o_x F_y$, F the first moment about o.
 //!
-//! Each edge is integrated once (the fan's spokes cancel) by the 7-point Gauss rule, one
+//! Each edge is integrated once (the fan's spokes cancel) by the 5-point Gauss rule, one
 //! exponential per node, with a rigorous bound on the rule's error (a Bernstein-ellipse
 //! bound, [`gauss_bound`](super::gauss_bound)); edges whose bound is too coarse for their
 //! share are integrated again in 4 or 16 pieces. The combined bound (rule plus rounding,
@@ -32,7 +32,7 @@
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::gauss_bound::{PolygonReach, gauss7};
+use super::gauss_bound::{DEGREE5, PolygonReach, gauss5};
 use super::gaussian::WhitenedMoments;
 use super::gaussian_recursion::{Wanted, recursion_moments};
 use super::quadrature;
@@ -67,15 +67,15 @@ impl Edge {
         [self.h * g, e, (p.x - self.o.x) * e, (p.y - self.o.y) * e]
     }
 
-    /// The 7-point Gauss values over the edge in `pieces` equal pieces, rigorous bounds on
+    /// The 5-point Gauss values over the edge in `pieces` equal pieces, rigorous bounds on
     /// their errors ([`gauss_bound`](super::gauss_bound)) and the rule's integrals of |f|.
-    fn gauss7(&self, pieces: usize, reach: &PolygonReach) -> ([f64; K], [f64; K], [f64; K]) {
+    fn gauss(&self, pieces: usize, reach: &PolygonReach) -> ([f64; K], [f64; K], [f64; K]) {
         let half = 0.5 * self.len / pieces as f64;
         let (mut value, mut err, mut abs) = ([0.0; K], [0.0; K], [0.0; K]);
         for p in 0..pieces {
             let t_mid = half * (2 * p + 1) as f64;
             let mut w_mid = 0.0;
-            for (x, w) in gauss7() {
+            for (x, w) in gauss5() {
                 let f = self.integrands(t_mid + half * x);
                 if x == 0.0 {
                     w_mid = f[1];
@@ -98,12 +98,12 @@ impl Edge {
         (value, err, abs)
     }
 
-    /// The bounds of [`gauss7`](Self::gauss7) on one piece, centred at arc length `t_mid`
+    /// The bounds of [`gauss`](Self::gauss) on one piece, centred at arc length `t_mid`
     /// with half-length `half`, `w_mid` the weight there, before the scaling by `half`.
     fn rule_bound(&self, t_mid: f64, half: f64, w_mid: f64, reach: &PolygonReach) -> [f64; K] {
         let (c, h) = (self.a + self.u * t_mid, self.u * half);
         reach
-            .ellipses(c, h, w_mid)
+            .ellipses(c, h, w_mid, DEGREE5)
             .into_iter()
             .flatten()
             .map(|e| {
@@ -122,7 +122,7 @@ impl Edge {
             })
     }
 
-    /// The whole-edge bound of [`gauss7`](Self::gauss7) with one piece, without the rule.
+    /// The whole-edge bound of [`gauss`](Self::gauss) with one piece, without the rule.
     fn one_piece_bound(&self, reach: &PolygonReach) -> [f64; K] {
         let half = 0.5 * self.len;
         let mid = self.a + self.u * half;
@@ -240,7 +240,7 @@ pub(crate) fn boundary_mass(
     boundary(n, &vertex, o, rel_tol, Wanted::Mass).map(|(a, _)| a.mass)
 }
 
-/// The routes in turn: the recursion for small cells, the direct formulas by the 7-point
+/// The routes in turn: the recursion for small cells, the direct formulas by the 5-point
 /// rule (whole edges, then quarters if the rule's bound is what fails), the recursion for
 /// medium cells the direct formulas lose to cancellation, adaptive Gauss–Kronrod. Returns
 /// the moments with the point they are taken about.
@@ -307,7 +307,7 @@ fn boundary(
     let mut perimeter = 0.0;
     for k in 0..n {
         if let Some(e) = edge(k) {
-            let (v, err, abs) = e.gauss7(1, &reach);
+            let (v, err, abs) = e.gauss(1, &reach);
             sums.add(&e, &v, &err, &abs);
             perimeter += e.len;
         }
@@ -338,11 +338,11 @@ fn boundary(
             if !coarse(&e.one_piece_bound(&reach)) {
                 continue;
             }
-            let (v, err, abs) = e.gauss7(1, &reach);
+            let (v, err, abs) = e.gauss(1, &reach);
             sums.remove(&e, &v, &err, &abs);
-            let mut finer = e.gauss7(4, &reach);
+            let mut finer = e.gauss(4, &reach);
             if coarse(&finer.1) {
-                finer = e.gauss7(16, &reach);
+                finer = e.gauss(16, &reach);
             }
             sums.add(&e, &finer.0, &finer.1, &finer.2);
         }

@@ -19,7 +19,7 @@
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::gauss_bound::{PolygonReach, gauss7};
+use super::gauss_bound::{DEGREE7, PolygonReach, gauss7};
 use super::gaussian_boundary::{Assembled, meets};
 
 /// Which moments the recursion computes.
@@ -106,7 +106,7 @@ fn add_rule_bound<const LS: usize>(
     order: usize,
     out: &mut Table,
 ) {
-    let factors = reach.ellipses(c, h, w_c).map(|e| match e {
+    let factors = reach.ellipses(c, h, w_c, DEGREE7).map(|e| match e {
         Some(e) => {
             let (rx, ry) = e.offsets(c, h, o);
             (e.tail * e.weight * h.y.abs(), rx, ry)

@@ -25,7 +25,7 @@
 //! - [`Gaussian`] (and each component of a [`GaussianMixture`]): whitening maps the triangle to
 //!   one where the weight is $e^{-|z|^2/2}$; one coordinate is integrated in closed form (erf),
 //!   the other by adaptive Gauss–Kronrod (7/15) until |Kronrod − Gauss| ≤ ε on every moment.
-//!   A whole cell is first tried in one pass over its edges (Green's theorem, the 7-point
+//!   A whole cell is first tried in one pass over its edges (Green's theorem, the 5- or 7-point
 //!   Gauss rule with one exponential per node; for small cells a cancellation-free recursion
 //!   over the powers of the offset from the cell's centre). The rule's error there is bounded
 //!   rigorously, on a Bernstein ellipse around each edge (the integrands are entire), and
