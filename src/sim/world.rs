@@ -202,10 +202,25 @@ impl World {
             });
         }
         let mut targets = Vec::with_capacity(commands.len());
-        for c in commands {
-            ensure_finite(format!("robot {} command v", c.id), c.linear)?;
-            ensure_finite(format!("robot {} command omega", c.id), c.angular)?;
-            targets.push(self.index(c.id)?);
+        let mut seen = vec![false; self.ids.len()];
+        for (k, c) in commands.iter().enumerate() {
+            if !(c.linear.is_finite() && c.angular.is_finite()) {
+                ensure_finite(format!("robot {} command v", c.id), c.linear)?;
+                ensure_finite(format!("robot {} command omega", c.id), c.angular)?;
+            }
+            // Commands usually come in the world's order: no search then.
+            let target = if self.ids[k] == c.id {
+                k
+            } else {
+                self.index(c.id)?
+            };
+            if std::mem::replace(&mut seen[target], true) {
+                return Err(Error::InvalidParameter {
+                    name: "commands".into(),
+                    reason: format!("robot {} has two commands", c.id),
+                });
+            }
+            targets.push(target);
         }
         let mut odometry = Vec::with_capacity(commands.len());
         for (c, k) in commands.iter().zip(targets) {
@@ -222,5 +237,57 @@ impl World {
             odometry.push(u);
         }
         Ok(odometry)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix2;
+
+    fn world() -> World {
+        let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
+            .expect("a square");
+        let motion = Unicycle::new(Matrix2::zeros()).expect("noise-free motion");
+        let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)
+            .expect("a sensor");
+        let mut w = World::new(region, Vec::new(), motion, sensor, 1).expect("a world");
+        w.add_robot(7, Vector3::new(2.0, 2.0, 0.0))
+            .expect("robot 7");
+        w.add_robot(3, Vector3::new(6.0, 6.0, 0.0))
+            .expect("robot 3");
+        w
+    }
+
+    fn drive(id: RobotId, v: f64) -> RobotCommand {
+        RobotCommand {
+            id,
+            linear: v,
+            angular: 0.0,
+            velocity: Vector2::new(v, 0.0),
+        }
+    }
+
+    #[test]
+    fn commands_in_any_order_reach_their_robots() {
+        let mut w = world();
+        w.advance(&[drive(3, 1.0), drive(7, 0.5)], 1.0)
+            .expect("both robots");
+        assert!((w.pose(3).unwrap().x - 7.0).abs() < 1e-12);
+        assert!((w.pose(7).unwrap().x - 2.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_robot_commanded_twice_is_an_error_and_nothing_moves() {
+        let mut w = world();
+        let before = w.poses().to_vec();
+        let err = w.advance(&[drive(7, 1.0), drive(7, 1.0)], 1.0).unwrap_err();
+        assert!(matches!(err, Error::InvalidParameter { .. }), "{err}");
+        assert!(w.advance(&[drive(7, 1.0)], 1.0).is_err());
+        assert!(
+            w.advance(&[drive(7, f64::NAN), drive(3, 1.0)], 1.0)
+                .is_err()
+        );
+        assert_eq!(w.poses(), &before[..]);
     }
 }
