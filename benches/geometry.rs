@@ -1,8 +1,8 @@
-//! Partition timings: V, gV, dgV (and gV+dgV from one search) for N = 10 … 10,000 robots at
-//! unit mean spacing (a √N × √N square), radii 5–15 % of the spacing, tolerance 10⁻³; and our
-//! bounded Voronoi against geo's Voronoi clipped to the same square; and the planner's step
-//! (gV + dgV of the whole team, reused buffers) for 8 … 1,000 robots in a 10 × 10 square with
-//! radii 0.1–0.3.
+//! Partition timings: V (fresh and into reused cells), gV, dgV (and gV+dgV from one search)
+//! for N = 10 … 10,000 robots at unit mean spacing (a √N × √N square), radii 5–15 % of the
+//! spacing, tolerance 10⁻³; and our bounded Voronoi against geo's Voronoi clipped to the same
+//! square; and the planner's step (gV + dgV of the whole team, reused buffers) for 8 … 1,000
+//! robots in a 10 × 10 square with radii 0.1–0.3.
 
 use std::hint::black_box;
 
@@ -80,6 +80,15 @@ fn partitions(c: &mut Criterion) {
         let mut p = Partitioner::new();
         group.bench_with_input(BenchmarkId::new("voronoi", n), &n, |b, _| {
             b.iter(|| black_box(p.voronoi_cells(&region, &sites).expect("ok")))
+        });
+        // As a planner calls it every step: into the previous step's cells.
+        let mut cells = Vec::new();
+        group.bench_with_input(BenchmarkId::new("voronoi_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.voronoi_cells_into(&region, &sites, &mut cells)
+                    .expect("ok");
+                black_box(&cells);
+            })
         });
         group.bench_with_input(BenchmarkId::new("guaranteed", n), &n, |b, _| {
             b.iter(|| black_box(p.guaranteed_cells(&region, &disks, TOLERANCE).expect("ok")))

@@ -339,3 +339,146 @@ fn team_voronoi_interior_cells_match_the_envelope() {
         }
     }
 }
+
+/// Largest distance from a vertex of `a` to the boundary of `b`.
+fn off_boundary(a: &[Point2<f64>], b: &[Point2<f64>]) -> f64 {
+    a.iter()
+        .map(|q| boundary_distance(b, q))
+        .fold(0.0, f64::max)
+}
+
+/// The team Voronoi (Delaunay route) against the per-robot envelope, cell by cell.
+fn assert_team_voronoi_matches_envelope(region: &ConvexPolygon, sites: &[Point2<f64>]) {
+    let cells = voronoi_cells(region, sites).unwrap();
+    let total: f64 = cells.iter().map(|c| c.area()).sum();
+    assert!((total - region.area()).abs() < 1e-9 * region.area());
+    for (i, c) in cells.iter().enumerate() {
+        let one = voronoi_cell(i, region, sites).unwrap();
+        assert!((one.area() - c.area()).abs() < 1e-9, "site {i}");
+        let (a, b) = (c.vertices(), one.vertices());
+        assert!(
+            off_boundary(a, b) < 1e-9 && off_boundary(b, a) < 1e-9,
+            "site {i}: {a:?} vs {b:?}"
+        );
+        assert!(
+            a.len() >= 3 && c.area() > 0.0,
+            "site {i} not counter-clockwise"
+        );
+    }
+}
+
+fn scattered(n: usize, side: f64, seed: u64) -> Vec<Point2<f64>> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| p(rng.random_range(0.0..side), rng.random_range(0.0..side)))
+        .collect()
+}
+
+#[test]
+fn team_voronoi_matches_the_envelope_on_lattices_rings_and_random_sites() {
+    let region = square(10.0);
+    // 10 × 10 lattice: every Voronoi vertex is shared by four sites.
+    let lattice: Vec<_> = (0..100)
+        .map(|k| p(0.5 + (k % 10) as f64, 0.5 + (k / 10) as f64))
+        .collect();
+    assert_team_voronoi_matches_envelope(&region, &lattice);
+    // Hull-heavy: a cocircular ring with a few sites inside, and sites on the boundary.
+    let mut ring: Vec<_> = (0..24)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / 24.0;
+            p(5.0 + 4.0 * t.cos(), 5.0 + 4.0 * t.sin())
+        })
+        .collect();
+    ring.extend([
+        p(5.0, 5.0),
+        p(5.5, 4.0),
+        p(0.0, 0.0),
+        p(10.0, 3.0),
+        p(6.0, 10.0),
+    ]);
+    assert_team_voronoi_matches_envelope(&region, &ring);
+    assert_team_voronoi_matches_envelope(&region, &scattered(300, 10.0, 21));
+}
+
+#[test]
+fn collinear_sites_get_exact_cells() {
+    let region = square(10.0);
+    let diagonal: Vec<_> = (0..7)
+        .map(|k| p(1.0 + k as f64 * 1.3, 1.2 + k as f64 * 1.2))
+        .collect();
+    assert_team_voronoi_matches_envelope(&region, &diagonal);
+    // Sites on a vertical line split the square into horizontal strips.
+    let column = [p(5.0, 1.0), p(5.0, 3.0), p(5.0, 7.0)];
+    let cells = voronoi_cells(&region, &column).unwrap();
+    for (c, want) in cells.iter().zip([20.0, 30.0, 50.0]) {
+        assert!((c.area() - want).abs() < 1e-12, "{} vs {want}", c.area());
+    }
+}
+
+/// Sites a relative 1e-15 apart (a few ulps), which the triangulation may drop or mishandle:
+/// the cells still tile the region, the pair together owning what one site
+/// alone would.
+#[test]
+fn nearly_coincident_sites_still_tile_the_region() {
+    let region = square(10.0);
+    let base = scattered(60, 10.0, 8);
+    for k in [0, 7, 33] {
+        let b = base[k];
+        let mut sites = base.clone();
+        sites.push(p(b.x * (1.0 + 1e-15), b.y * (1.0 - 1e-15)));
+        assert_ne!(sites[k], sites[60]);
+        let cells = voronoi_cells(&region, &sites).unwrap();
+        let total: f64 = cells.iter().map(|c| c.area()).sum();
+        assert!((total - 100.0).abs() < 1e-9, "{total}");
+        let alone = voronoi_cells(&region, &base).unwrap();
+        assert!((cells[k].area() + cells[60].area() - alone[k].area()).abs() < 1e-9);
+        for (i, c) in alone.iter().enumerate().filter(|&(i, _)| i != k) {
+            assert!((c.area() - cells[i].area()).abs() < 1e-9, "site {i}");
+        }
+    }
+}
+
+#[test]
+fn repeated_sites_are_coincident_robots_and_leave_the_cells_alone() {
+    let region = square(10.0);
+    let mut sites = scattered(50, 10.0, 4);
+    sites.push(sites[12]);
+    let mut partitioner = Partitioner::new();
+    let mut cells = partitioner.voronoi_cells(&region, &sites[..50]).unwrap();
+    let before = cells.clone();
+    let err = partitioner.voronoi_cells_into(&region, &sites, &mut cells);
+    assert!(matches!(
+        err,
+        Err(Error::CoincidentRobots {
+            first: 12,
+            second: 50,
+            ..
+        })
+    ));
+    assert_eq!(cells, before);
+}
+
+#[test]
+fn voronoi_cells_into_a_reused_buffer_equals_voronoi_cells() {
+    let region = square(10.0);
+    let mut partitioner = Partitioner::new();
+    let disks: Vec<_> = scattered(80, 10.0, 2)
+        .into_iter()
+        .map(|c| Disk::new(c, 0.05).unwrap())
+        .collect();
+    // Start from cells of another kind and length; then shrink, grow, and fall back.
+    let mut cells = partitioner.guaranteed_cells(&region, &disks, 1e-3).unwrap();
+    let column: Vec<_> = (0..5).map(|k| p(2.0, 1.0 + k as f64 * 2.0)).collect();
+    for sites in [
+        scattered(30, 10.0, 6),
+        scattered(120, 10.0, 7),
+        column,
+        scattered(3, 10.0, 1),
+    ] {
+        partitioner
+            .voronoi_cells_into(&region, &sites, &mut cells)
+            .unwrap();
+        assert_eq!(cells, voronoi_cells(&region, &sites).unwrap());
+    }
+}

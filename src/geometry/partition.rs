@@ -28,8 +28,9 @@
 //! constraint is a bisector and gV = dgV = V up to rounding.
 //!
 //! Plain Voronoi cells of a whole team ([`voronoi_cells`]) take a faster exact route: a
-//! Delaunay triangulation (`spade`) gives each site's neighbours, and the region is clipped by
-//! their bisectors. The per-robot [`voronoi_cell`] uses the envelope.
+//! Delaunay triangulation (`delaunator`) gives each site's neighbours and Voronoi vertices;
+//! interior cells come straight from the circumcentres, the others from clipping the region
+//! by their neighbours' bisectors. The per-robot [`voronoi_cell`] uses the envelope.
 //!
 //! # Pruning
 //!
@@ -55,7 +56,7 @@ use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
-use super::delaunay_voronoi::{ClipBuffers, voronoi_into};
+use super::delaunay_voronoi::{ClipBuffers, clip_nearest_first, voronoi_into};
 use super::disk::Disk;
 use super::envelope::Envelope;
 use super::polygon::ConvexPolygon;
@@ -91,7 +92,6 @@ pub struct Partitioner {
     dgv: Envelope,
     clip: ClipBuffers,
     by_distance: Vec<(f64, usize)>,
-    cell_vertices: Vec<Vec<Point2<f64>>>,
 }
 
 /// Which cells one envelope pass builds.
@@ -444,32 +444,72 @@ impl Partitioner {
 
     /// The Voronoi cells of point sites, one per site in input order.
     ///
-    /// Exact (to rounding): Delaunay neighbours from `spade`, then half-plane clipping of the
-    /// region. Errors: [`Error::EmptyTeam`], [`Error::NonFinite`], [`Error::OutsideRegion`],
+    /// Exact (to rounding): a Delaunay triangulation (`delaunator`) gives each site's
+    /// neighbours; an interior site whose Voronoi vertices (its triangles' circumcentres) all
+    /// lie in the region takes that polygon, every other cell is the region clipped by its
+    /// neighbours' bisectors. The triangulation is checked, and edges left not Delaunay are
+    /// flipped, with exact predicates (`robust`); sites it cannot take (all collinear, fewer
+    /// than three, some nearly coincident) are clipped by their nearest sites' bisectors
+    /// instead (an R-tree search, exactly pruned).
+    /// Errors: [`Error::EmptyTeam`], [`Error::NonFinite`], [`Error::OutsideRegion`],
     /// [`Error::CoincidentRobots`].
+    ///
+    /// To reuse the cells' storage from call to call, use
+    /// [`voronoi_cells_into`](Self::voronoi_cells_into).
     pub fn voronoi_cells(
         &mut self,
         region: &ConvexPolygon,
         sites: &[Point2<f64>],
     ) -> Result<Vec<Cell>> {
-        // Distinctness is checked by the triangulation itself (a repeated site leaves it a
-        // vertex short), so the sort of `check_team` only runs when that happens.
+        let mut out = Vec::new();
+        self.voronoi_cells_into(region, sites, &mut out)?;
+        Ok(out)
+    }
+
+    /// The Voronoi cells of point sites as [`voronoi_cells`](Self::voronoi_cells) computes
+    /// them, written into `out` (resized to the sites, each existing cell's vertex storage
+    /// reused), for a caller that partitions every step.
+    ///
+    /// On error `out` is left as it was. Errors as for
+    /// [`voronoi_cells`](Self::voronoi_cells).
+    ///
+    /// ```
+    /// use coverage_control::geometry::{ConvexPolygon, Partitioner};
+    /// use nalgebra::Point2;
+    ///
+    /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 2.0))?;
+    /// let square = [(0.5, 0.5), (1.5, 0.5), (0.5, 1.5), (1.5, 1.5)].map(|(x, y)| Point2::new(x, y));
+    /// let mut partitioner = Partitioner::new();
+    /// let mut cells = Vec::new();
+    /// partitioner.voronoi_cells_into(&region, &square, &mut cells)?;
+    /// assert!(cells.iter().all(|c| (c.area() - 1.0).abs() < 1e-12));
+    /// // The next step, one robot short, refills the same cells.
+    /// partitioner.voronoi_cells_into(&region, &square[..3], &mut cells)?;
+    /// let total: f64 = cells.iter().map(|c| c.area()).sum();
+    /// assert!(cells.len() == 3 && (total - 4.0).abs() < 1e-12);
+    /// // A failed call (a site outside the region) leaves them as they were.
+    /// let before = cells.clone();
+    /// assert!(partitioner.voronoi_cells_into(&region, &[Point2::new(3.0, 1.0)], &mut cells).is_err());
+    /// assert_eq!(cells, before);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn voronoi_cells_into(
+        &mut self,
+        region: &ConvexPolygon,
+        sites: &[Point2<f64>],
+        out: &mut Vec<Cell>,
+    ) -> Result<()> {
+        // Distinctness is checked by the triangulation itself (a repeated site is in none of
+        // its triangles), so the sort of `check_team` only runs when that happens.
         check_placed(region, sites.iter().copied())?;
-        let n = sites.len();
-        self.cell_vertices.resize_with(n, Vec::new);
-        if voronoi_into(region, sites, &mut self.clip, &mut self.cell_vertices[..n]) {
-            Ok(sites
-                .iter()
-                .zip(self.cell_vertices.iter_mut())
-                .map(|(c, v)| Cell::from_star_polygon(CellKind::Voronoi, *c, std::mem::take(v)))
-                .collect())
-        } else {
-            // Repeated sites, or coordinates spade's exact predicates refuse: report the
-            // former, fall back on the envelope for the latter.
-            check_distinct(sites.iter().copied())?;
-            let disks = zero_disks(sites)?;
-            self.envelope_cells(region, &disks, 1.0, CellKind::Voronoi)
+        if voronoi_into(region, sites, &mut self.clip, out) {
+            return Ok(());
         }
+        // Repeated sites: report them. Collinear or nearly coincident ones: plain clipping.
+        check_distinct(sites.iter().copied())?;
+        let tree = point_tree(sites.iter().copied());
+        clip_nearest_first(region, sites, &tree, &mut self.clip, out);
+        Ok(())
     }
 
     /// Team-level envelope cells of one kind, neighbours from an R-tree.

@@ -1,6 +1,6 @@
 //! Convex polygons: the region robots cover.
 
-use nalgebra::Point2;
+use nalgebra::{Point2, Vector2};
 
 use parry2d_f64::query::PointQuery;
 
@@ -24,6 +24,9 @@ use crate::error::{Error, Result, ensure_finite_point};
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConvexPolygon {
     vertices: Vec<Point2<f64>>,
+    /// Unit inward normal of edge k (vertex k to k + 1), so that distance tests need no
+    /// square root or division per call. A function of `vertices`.
+    inward_normals: Vec<Vector2<f64>>,
     /// Length scale for relative tolerances: the largest coordinate magnitude, at least 1.
     scale: f64,
 }
@@ -108,8 +111,16 @@ impl ConvexPolygon {
         if turning > 3.0 * std::f64::consts::PI {
             return Err(Error::NonConvex { index: pts[0].0 });
         }
+        let vertices: Vec<_> = pts.into_iter().map(|(_, p)| p).collect();
+        let inward_normals = (0..n)
+            .map(|k| {
+                let d = vertices[(k + 1) % n] - vertices[k];
+                Vector2::new(-d.y, d.x) / d.norm()
+            })
+            .collect();
         Ok(Self {
-            vertices: pts.into_iter().map(|(_, p)| p).collect(),
+            vertices,
+            inward_normals,
             scale,
         })
     }
@@ -169,7 +180,8 @@ impl ConvexPolygon {
     /// Whether `p` lies inside or on the boundary: left of (or on) every directed edge, within
     /// a relative $10^{-12}$ of the polygon's size.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
-        self.signed_distance_inside(p) >= -1e-12 * self.scale
+        let eps = -1e-12 * self.scale;
+        self.edge_distances(p).all(|d| d >= eps)
     }
 
     /// The length scale used for relative tolerances (largest coordinate magnitude, ≥ 1).
@@ -179,14 +191,15 @@ impl ConvexPolygon {
 
     /// The smallest distance from `p` to an edge line, positive inside and negative outside.
     pub(crate) fn signed_distance_inside(&self, p: &Point2<f64>) -> f64 {
-        let n = self.vertices.len();
-        (0..n)
-            .map(|k| {
-                let a = self.vertices[k];
-                let b = self.vertices[(k + 1) % n];
-                cross(&(b - a), &(p - a)) / (b - a).norm()
-            })
-            .fold(f64::INFINITY, f64::min)
+        self.edge_distances(p).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The signed distance from `p` to each edge line, positive on the inner side.
+    fn edge_distances(&self, p: &Point2<f64>) -> impl Iterator<Item = f64> {
+        self.vertices
+            .iter()
+            .zip(&self.inward_normals)
+            .map(move |(a, n)| (p - a).dot(n))
     }
 
     /// The centroid $\frac{1}{A}\int q\,dA$ (parry2d's mass properties).
@@ -345,6 +358,30 @@ mod tests {
         assert!(poly.contains(&p(1.0, 1.0)));
         assert!(poly.contains(&p(2.0, 1.0)));
         assert!(!poly.contains(&p(2.1, 1.0)));
+    }
+
+    #[test]
+    fn signed_distance_uses_the_stored_normals_exactly_as_the_edges() {
+        let poly =
+            ConvexPolygon::new(vec![p(0.0, 0.0), p(3.0, -1.0), p(5.0, 2.0), p(1.0, 4.0)]).unwrap();
+        let v = poly.vertices();
+        for q in [
+            p(1.0, 1.0),
+            p(4.9, 2.0),
+            p(-1.0, 0.5),
+            p(3.0, -1.0),
+            p(2.0, 6.0),
+        ] {
+            let by_edges = (0..4)
+                .map(|k| {
+                    let (a, b) = (v[k], v[(k + 1) % 4]);
+                    cross(&(b - a), &(q - a)) / (b - a).norm()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!((poly.signed_distance_inside(&q) - by_edges).abs() < 1e-14);
+            assert_eq!(poly.contains(&q), by_edges >= -1e-12 * poly.scale());
+        }
+        assert!(!poly.contains(&p(f64::NAN, 1.0)));
     }
 
     #[test]
