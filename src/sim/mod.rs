@@ -73,6 +73,8 @@ where
         });
     }
     let mut partitioner = Partitioner::new();
+    // The true partition of each step, its cells' storage reused from step to step.
+    let mut true_cells = Vec::new();
     let mut odometry = vec![Vector2::zeros(); ids.len()];
     let mut history = History {
         planner: planner.name().to_owned(),
@@ -97,7 +99,7 @@ where
         };
         let out = planner.step(&input)?;
         let truth = world.positions();
-        let true_cells = partitioner.voronoi_cells(world.region(), &truth)?;
+        partitioner.voronoi_cells_into(world.region(), &truth, &mut true_cells)?;
         let true_cost = coverage_cost(&true_cells, &truth, density)?;
         history.steps.push(StepRecord {
             true_poses: world.poses().to_vec(),
