@@ -115,24 +115,34 @@ impl PolygonReach {
         w_c: f64,
         degree: i32,
     ) -> [Option<Ellipse>; 2] {
-        let (ch, hh) = (c.coords.dot(&h).abs(), h.norm_squared());
-        // r solves |c·h| r/2 + |h|² r²/8 = E. With a = (r + 1/r)/2 and b < r/2 the exponent
-        // is at most E + δ, δ = |c·h|/(2r), and e^δ ≤ 1/(1 − δ) for δ < 1.
-        let r = 2.0 * GROWTH / (0.5 * ch + (0.25 * ch * ch + 0.5 * hh * GROWTH).sqrt());
-        let delta = 0.5 * ch / r;
-        let extra = if delta < 0.5 {
-            EXP_GROWTH / (1.0 - delta)
-        } else {
-            (GROWTH + delta).exp() * (1.0 + 1e-14)
-        };
-        let first = Ellipse::new(r, 0.5 * (r + 1.0 / r), w_c * extra, degree);
         // a = ρ/|h| exactly for r = a + √(a² − 1); the exponent is then at most
         // |c|ρ + ρ²/2 ≤ (|o| + ρ)ρ + ρ²/2, c lying within ρ of o.
-        let a = self.size / hh.sqrt();
+        let a = self.size / h.norm();
         let r = a + (a * a - 1.0).max(0.0).sqrt();
-        let second = Ellipse::new(r, a, w_c * self.growth, degree);
-        [first, second]
+        let reaching = Ellipse::new(r, a, w_c * self.growth, degree);
+        [growth_ellipse(c, h, w_c, degree), reaching]
     }
+}
+
+/// The first ellipse of [`PolygonReach::ellipses`] alone, over which the weight grows by at
+/// most $e^{10}$: enough where the integrand has no high powers of the offsets.
+pub(crate) fn growth_ellipse(
+    c: Point2<f64>,
+    h: Vector2<f64>,
+    w_c: f64,
+    degree: i32,
+) -> Option<Ellipse> {
+    let (ch, hh) = (c.coords.dot(&h).abs(), h.norm_squared());
+    // r solves |c·h| r/2 + |h|² r²/8 = E. With a = (r + 1/r)/2 and b < r/2 the exponent is
+    // at most E + δ, δ = |c·h|/(2r), and e^δ ≤ 1/(1 − δ) for δ < 1.
+    let r = 2.0 * GROWTH / (0.5 * ch + (0.25 * ch * ch + 0.5 * hh * GROWTH).sqrt());
+    let delta = 0.5 * ch / r;
+    let extra = if delta < 0.5 {
+        EXP_GROWTH / (1.0 - delta)
+    } else {
+        (GROWTH + delta).exp() * (1.0 + 1e-14)
+    };
+    Ellipse::new(r, 0.5 * (r + 1.0 / r), w_c * extra, degree)
 }
 
 #[cfg(test)]

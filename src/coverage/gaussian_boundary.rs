@@ -32,7 +32,7 @@
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::gauss_bound::{DEGREE5, PolygonReach, gauss5};
+use super::gauss_bound::{DEGREE5, gauss5, growth_ellipse};
 use super::gaussian::WhitenedMoments;
 use super::gaussian_recursion::{Wanted, recursion_moments};
 use super::quadrature;
@@ -69,7 +69,7 @@ impl Edge {
 
     /// The 5-point Gauss values over the edge in `pieces` equal pieces, rigorous bounds on
     /// their errors ([`gauss_bound`](super::gauss_bound)) and the rule's integrals of |f|.
-    fn gauss(&self, pieces: usize, reach: &PolygonReach) -> ([f64; K], [f64; K], [f64; K]) {
+    fn gauss(&self, pieces: usize) -> ([f64; K], [f64; K], [f64; K]) {
         let half = 0.5 * self.len / pieces as f64;
         let (mut value, mut err, mut abs) = ([0.0; K], [0.0; K], [0.0; K]);
         for p in 0..pieces {
@@ -85,7 +85,7 @@ impl Edge {
                     abs[c] += w * f[c].abs();
                 }
             }
-            let bound = self.rule_bound(t_mid, half, w_mid, reach);
+            let bound = self.rule_bound(t_mid, half, w_mid);
             for c in 0..K {
                 err[c] += bound[c];
             }
@@ -100,13 +100,11 @@ impl Edge {
 
     /// The bounds of [`gauss`](Self::gauss) on one piece, centred at arc length `t_mid`
     /// with half-length `half`, `w_mid` the weight there, before the scaling by `half`.
-    fn rule_bound(&self, t_mid: f64, half: f64, w_mid: f64, reach: &PolygonReach) -> [f64; K] {
+    fn rule_bound(&self, t_mid: f64, half: f64, w_mid: f64) -> [f64; K] {
         let (c, h) = (self.a + self.u * t_mid, self.u * half);
-        reach
-            .ellipses(c, h, w_mid, DEGREE5)
-            .into_iter()
-            .flatten()
-            .map(|e| {
+        // The integrands have offsets to the first power at most: the growth ellipse alone.
+        match growth_ellipse(c, h, w_mid, DEGREE5) {
+            Some(e) => {
                 let (bx, by) = e.offsets(c, h, self.o);
                 // |g(u)| = |∫₀^½ e^{−tu} dt| ≤ ½ max(1, |e^{−u/2}|) on the ellipse.
                 [
@@ -116,18 +114,17 @@ impl Edge {
                     by * e.weight,
                 ]
                 .map(|m| e.tail * m)
-            })
-            .fold([f64::INFINITY; K], |acc, b| {
-                [0, 1, 2, 3].map(|c| acc[c].min(b[c]))
-            })
+            }
+            None => [f64::INFINITY; K],
+        }
     }
 
     /// The whole-edge bound of [`gauss`](Self::gauss) with one piece, without the rule.
-    fn one_piece_bound(&self, reach: &PolygonReach) -> [f64; K] {
+    fn one_piece_bound(&self) -> [f64; K] {
         let half = 0.5 * self.len;
         let mid = self.a + self.u * half;
         let w_mid = (-0.5 * mid.coords.norm_squared()).exp();
-        self.rule_bound(half, half, w_mid, reach).map(|b| b * half)
+        self.rule_bound(half, half, w_mid).map(|b| b * half)
     }
 }
 
@@ -302,12 +299,11 @@ fn boundary(
         }
         meets(&a, rel_tol, size).then_some((a, o))
     };
-    let reach = PolygonReach::new(o, size);
     let mut sums = Sums::default();
     let mut perimeter = 0.0;
     for k in 0..n {
         if let Some(e) = edge(k) {
-            let (v, err, abs) = e.gauss(1, &reach);
+            let (v, err, abs) = e.gauss(1);
             sums.add(&e, &v, &err, &abs);
             perimeter += e.len;
         }
@@ -335,14 +331,14 @@ fn boundary(
             let Some(e) = edge(k) else { continue };
             let share = 0.5 * e.len / perimeter;
             let coarse = |err: &[f64; K]| (0..K).any(|c| err[c] > share * limit[c]);
-            if !coarse(&e.one_piece_bound(&reach)) {
+            if !coarse(&e.one_piece_bound()) {
                 continue;
             }
-            let (v, err, abs) = e.gauss(1, &reach);
+            let (v, err, abs) = e.gauss(1);
             sums.remove(&e, &v, &err, &abs);
-            let mut finer = e.gauss(4, &reach);
+            let mut finer = e.gauss(4);
             if coarse(&finer.1) {
-                finer = e.gauss(16, &reach);
+                finer = e.gauss(16);
             }
             sums.add(&e, &finer.0, &finer.1, &finer.2);
         }
