@@ -512,28 +512,17 @@ impl Partitioner {
         Ok(())
     }
 
-    /// Team-level envelope cells of one kind, neighbours from an R-tree.
+    /// Team-level envelope cells, gV or dgV, neighbours from an R-tree.
     fn envelope_cells(
         &mut self,
         region: &ConvexPolygon,
         disks: &[Disk],
         tolerance: f64,
-        kind: CellKind,
+        wanted: Wanted,
     ) -> Result<Vec<Cell>> {
-        let mut out = Vec::new();
-        let mut unused = Vec::new();
-        match kind {
-            CellKind::DualGuaranteed => {
-                self.pair_into(region, disks, tolerance, Wanted::DGV, &mut unused, &mut out)?
-            }
-            _ => self.pair_into(region, disks, tolerance, Wanted::GV, &mut out, &mut unused)?,
-        }
-        if kind == CellKind::Voronoi {
-            for c in &mut out {
-                c.set_kind(CellKind::Voronoi);
-            }
-        }
-        Ok(out)
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        self.pair_into(region, disks, tolerance, wanted, &mut gv, &mut dgv)?;
+        Ok(if wanted.gv { gv } else { dgv })
     }
 
     /// The guaranteed Voronoi cells, one per disk in input order.
@@ -548,7 +537,7 @@ impl Partitioner {
         disks: &[Disk],
         tolerance: f64,
     ) -> Result<Vec<Cell>> {
-        self.envelope_cells(region, disks, tolerance, CellKind::Guaranteed)
+        self.envelope_cells(region, disks, tolerance, Wanted::GV)
     }
 
     /// The dual-guaranteed Voronoi cells, one per disk in input order.
@@ -561,7 +550,7 @@ impl Partitioner {
         disks: &[Disk],
         tolerance: f64,
     ) -> Result<Vec<Cell>> {
-        self.envelope_cells(region, disks, tolerance, CellKind::DualGuaranteed)
+        self.envelope_cells(region, disks, tolerance, Wanted::DGV)
     }
 
     /// gV and dgV cells of every robot from one neighbour search per robot, written into
