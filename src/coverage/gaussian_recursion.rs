@@ -227,7 +227,8 @@ fn edge_integrals<const LS: usize>(
             // Node values, then all powers of ξ at once across the nodes.
             let (mut coef, mut xi, mut pw) = ([[0.0; 8]; LS], [0.0; 8], [1.0; 8]);
             let (mut e_max, mut w_mid) = (0.0_f64, 0.0);
-            for (i, &(x, wi)) in rule.iter().enumerate() {
+            // The pad (node 7) keeps its zero coefficients.
+            for (i, &(x, wi)) in rule.iter().enumerate().take(7) {
                 let q = mid + h * x;
                 let e = (-0.5 * q.coords.norm_squared()).exp();
                 e_max = e_max.max(e);
