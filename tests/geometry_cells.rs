@@ -436,6 +436,11 @@ fn nearly_coincident_sites_still_tile_the_region() {
         for (i, c) in alone.iter().enumerate().filter(|&(i, _)| i != k) {
             assert!((c.area() - cells[i].area()).abs() < 1e-9, "site {i}");
         }
+        // The per-robot cell agrees, for the close pair too.
+        for i in [k, 60, (k + 1) % 60] {
+            let own = voronoi_cell(i, &region, &sites).unwrap();
+            assert!((own.area() - cells[i].area()).abs() < 1e-9, "site {i}");
+        }
     }
 }
 

@@ -56,11 +56,6 @@ impl Cell {
         &mut self.vertices
     }
 
-    /// Relabels the cell (a gV computation with zero radii is a Voronoi cell).
-    pub(crate) fn set_kind(&mut self, kind: CellKind) {
-        self.kind = kind;
-    }
-
     /// The partition this cell belongs to.
     pub fn kind(&self) -> CellKind {
         self.kind

@@ -387,8 +387,7 @@ fn push_merged(cell: &mut Vec<Point2<f64>>, c: Point2<f64>, eps2: f64) {
 }
 
 /// Every site's cell as the region clipped by the bisectors of the other sites, nearest first
-/// from `tree` (the sites with their indices), stopping once a site is too far to cut the
-/// cell: exact, and robust to nearly coincident sites, for any distinct sites. Written into
+/// from `tree` (the sites with their indices), as [`clip_site_nearest_first`]. Written into
 /// `cells`, resized to the sites, reusing their storage.
 pub(crate) fn clip_nearest_first(
     region: &ConvexPolygon,
@@ -399,26 +398,44 @@ pub(crate) fn clip_nearest_first(
 ) {
     resize_cells(cells, sites.len());
     for (i, (&ci, cell)) in sites.iter().zip(cells.iter_mut()).enumerate() {
+        let nearest = tree
+            .nearest_neighbor_iter_with_distance_2([ci.x, ci.y])
+            .map(|(site, d2)| (site.data, d2));
         let vertices = cell.reset(CellKind::Voronoi, ci);
-        vertices.extend_from_slice(region.vertices());
-        for (site, d2) in tree.nearest_neighbor_iter_with_distance_2([ci.x, ci.y]) {
-            let j = site.data;
-            if j == i {
-                continue;
-            }
-            // The bisector is d/2 from the site, the cell within its farthest vertex: a
-            // site beyond twice that cannot cut it (a margin over rounding keeps it exact).
-            let reach2 = vertices
-                .iter()
-                .map(|v| (v - ci).norm_squared())
-                .fold(0.0, f64::max);
-            if d2 > 4.0 * reach2 * (1.0 + 1e-9) {
-                break;
-            }
-            clip_by_bisector(sites, i, j, &mut buffers.other, vertices);
-            if vertices.is_empty() {
-                break;
-            }
+        clip_site_nearest_first(region, sites, i, nearest, buffers, vertices);
+    }
+}
+
+/// Site `i`'s cell as the region clipped by the bisectors of the sites in `nearest`
+/// (index, squared distance from site `i`; nearest first), stopping once a site is too far to
+/// cut the cell: exact, and robust to nearly coincident sites, for any distinct sites.
+pub(crate) fn clip_site_nearest_first(
+    region: &ConvexPolygon,
+    sites: &[Point2<f64>],
+    i: usize,
+    nearest: impl Iterator<Item = (usize, f64)>,
+    buffers: &mut ClipBuffers,
+    vertices: &mut Vec<Point2<f64>>,
+) {
+    let ci = sites[i];
+    vertices.clear();
+    vertices.extend_from_slice(region.vertices());
+    for (j, d2) in nearest {
+        if j == i {
+            continue;
+        }
+        // The bisector is d/2 from the site, the cell within its farthest vertex: a site
+        // beyond twice that cannot cut it (a margin over rounding keeps it exact).
+        let reach2 = vertices
+            .iter()
+            .map(|v| (v - ci).norm_squared())
+            .fold(0.0, f64::max);
+        if d2 > 4.0 * reach2 * (1.0 + 1e-9) {
+            break;
+        }
+        clip_by_bisector(sites, i, j, &mut buffers.other, vertices);
+        if vertices.is_empty() {
+            break;
         }
     }
 }

@@ -30,7 +30,8 @@
 //! Plain Voronoi cells of a whole team ([`voronoi_cells`]) take a faster exact route: a
 //! Delaunay triangulation (`delaunator`) gives each site's neighbours and Voronoi vertices;
 //! interior cells come straight from the circumcentres, the others from clipping the region
-//! by their neighbours' bisectors. The per-robot [`voronoi_cell`] uses the envelope.
+//! by their neighbours' bisectors. The per-robot [`voronoi_cell`] clips the region by the other
+//! sites' bisectors, nearest first.
 //!
 //! # Pruning
 //!
@@ -56,7 +57,9 @@ use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
-use super::delaunay_voronoi::{ClipBuffers, clip_nearest_first, voronoi_into};
+use super::delaunay_voronoi::{
+    ClipBuffers, clip_nearest_first, clip_site_nearest_first, voronoi_into,
+};
 use super::disk::Disk;
 use super::envelope::Envelope;
 use super::polygon::ConvexPolygon;
@@ -218,10 +221,6 @@ struct Build {
     gv_on: bool,
     dgv_on: bool,
     gv_empty: bool,
-}
-
-fn zero_disks(sites: &[Point2<f64>]) -> Result<Vec<Disk>> {
-    sites.iter().map(|&c| Disk::new(c, 0.0)).collect()
 }
 
 impl Partitioner {
@@ -416,16 +415,19 @@ impl Partitioner {
         sort_nearest_first(found);
     }
 
-    /// Fills `by_distance` with every other robot, nearest first.
-    fn sort_by_distance(&mut self, centers: &[Disk], i: usize) {
-        let ci = centers[i].center();
+    /// Fills `by_distance` with every robot but `i` (whose centre is `ci`), nearest first.
+    fn sort_by_distance(
+        &mut self,
+        centers: impl Iterator<Item = Point2<f64>>,
+        ci: Point2<f64>,
+        i: usize,
+    ) {
         self.by_distance.clear();
         self.by_distance.extend(
             centers
-                .iter()
                 .enumerate()
                 .filter(|&(j, _)| j != i)
-                .map(|(j, d)| ((d.center() - ci).norm(), j)),
+                .map(|(j, c)| ((c - ci).norm(), j)),
         );
         sort_nearest_first(&mut self.by_distance);
     }
@@ -620,7 +622,7 @@ impl Partitioner {
         check_index(i, disks.len())?;
         check_team(region, disks.iter().map(Disk::center))?;
         let tolerance = check_tolerance(tolerance)?;
-        self.sort_by_distance(disks, i);
+        self.sort_by_distance(disks.iter().map(Disk::center), disks[i].center(), i);
         let order = std::mem::take(&mut self.by_distance);
         let wanted = match kind {
             CellKind::DualGuaranteed => Wanted::DGV,
@@ -638,13 +640,12 @@ impl Partitioner {
         let gv_empty = built?;
         let mut cell = Cell::empty(kind, disks[i].center());
         self.emit(kind, gv_empty, tolerance, &mut cell);
-        if kind == CellKind::Voronoi {
-            cell.set_kind(CellKind::Voronoi);
-        }
         Ok(cell)
     }
 
-    /// Robot `i`'s Voronoi cell, using only the sites that bound it (envelope method).
+    /// Robot `i`'s Voronoi cell: the region clipped by the bisectors of the other sites,
+    /// nearest first, stopping once a site is too far to cut it (exactly pruned, and exact
+    /// to rounding even for nearly coincident sites, like the team route's fallback).
     pub fn voronoi_cell(
         &mut self,
         i: usize,
@@ -652,8 +653,13 @@ impl Partitioner {
         sites: &[Point2<f64>],
     ) -> Result<Cell> {
         check_index(i, sites.len())?;
-        let disks = zero_disks(sites)?;
-        self.one_cell(i, region, &disks, 1.0, CellKind::Voronoi)
+        check_team(region, sites.iter().copied())?;
+        self.sort_by_distance(sites.iter().copied(), sites[i], i);
+        let mut cell = Cell::empty(CellKind::Voronoi, sites[i]);
+        let nearest = self.by_distance.iter().map(|&(d, j)| (j, d * d));
+        let vertices = cell.reset(CellKind::Voronoi, sites[i]);
+        clip_site_nearest_first(region, sites, i, nearest, &mut self.clip, vertices);
+        Ok(cell)
     }
 
     /// Robot `i`'s guaranteed Voronoi cell, using only the robots that can bound it.
