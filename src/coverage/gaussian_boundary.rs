@@ -238,7 +238,7 @@ pub(crate) fn boundary_mass(
 }
 
 /// The routes in turn: the recursion for small cells, the direct formulas by the 5-point
-/// rule (whole edges, then quarters if the rule's bound is what fails), the recursion for
+/// rule (whole edges, then in 4 or 16 pieces the edges whose bound is too coarse), the recursion for
 /// medium cells the direct formulas lose to cancellation, adaptive Gauss–Kronrod. Returns
 /// the moments with the point they are taken about.
 fn boundary(
@@ -268,7 +268,7 @@ fn boundary(
         })
     };
     let size = radius_about(n, vertex, o);
-    // Relative rounding of one edge's share (a 7-term rule of values a few ulps off) and of
+    // Relative rounding of one edge's share (a 5-term rule of values a few ulps off) and of
     // summing n of them.
     let rounding = (16 + n) as f64 * f64::EPSILON;
     // The recursion takes its moments about the centre of the bounding box, where the
@@ -312,7 +312,7 @@ fn boundary(
         return Some(a);
     }
     // Should the rule's bounds be what fails, integrate again in pieces the edges whose bound
-    // exceeds their share of the budget (the bound falls like the 14th power of the piece).
+    // exceeds their share of the budget (the bound falls like the 10th power of the piece).
     let rule_free = Sums {
         err: [0.0; K],
         ..sums
