@@ -105,7 +105,7 @@ impl PolygonReach {
     }
 
     /// Two ellipses worth trying for the edge piece c + hs, `w_c` = w(c): the one over which
-    /// the weight grows by at most $e^{10}$ (near the best trade against $r^{-14}$), and the
+    /// the weight grows by at most $e^{10}$ (near the best trade against $r^{-(D+1)}$), and the
     /// one that reaches ρ along the piece (which keeps polynomial factors near their size on
     /// the polygon). The caller keeps, for each integrand, the smaller of the two bounds.
     pub(crate) fn ellipses(
