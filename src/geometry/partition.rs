@@ -97,6 +97,74 @@ pub struct Partitioner {
     by_distance: Vec<(f64, usize)>,
 }
 
+/// One team partition's shared, read-only inputs, so each robot's cells can be built by any
+/// [`Partitioner`] (the planner's own, or one per thread).
+struct Job<'a> {
+    region: &'a ConvexPolygon,
+    disks: &'a [Disk],
+    tree: &'a RTree<IndexedPoint>,
+    r_max: f64,
+    guess: f64,
+    tolerance: f64,
+    wanted: Wanted,
+}
+
+/// Teams smaller than this are partitioned in turn even with the `parallel` feature: below
+/// it the fork-join costs more than it spreads.
+#[cfg(feature = "parallel")]
+const PARALLEL_MIN_ROBOTS: usize = 64;
+
+impl Job<'_> {
+    /// Robot `i`'s requested cells, built in `p`'s envelopes.
+    fn robot(
+        &self,
+        p: &mut Partitioner,
+        i: usize,
+        gv: Option<&mut Cell>,
+        dgv: Option<&mut Cell>,
+    ) -> Result<()> {
+        let mut build = p.start(self.region, self.disks, i, self.r_max, self.wanted, true);
+        // Inputs were checked, so this cannot fail; the outputs are complete either way.
+        p.feed_from_tree(&mut build, self.disks, self.tree, self.guess)?;
+        if let Some(cell) = gv {
+            p.emit(CellKind::Guaranteed, build.gv_empty, self.tolerance, cell);
+        }
+        if let Some(cell) = dgv {
+            p.emit(CellKind::DualGuaranteed, false, self.tolerance, cell);
+        }
+        Ok(())
+    }
+
+    /// Every robot's cells on rayon's pool, one scratch partitioner per worker; each cell is
+    /// a function of the inputs alone, so the result is the sequential one, bit for bit.
+    #[cfg(feature = "parallel")]
+    fn run_parallel(&self, gv: &mut [Cell], dgv: &mut [Cell]) -> Result<()> {
+        use rayon::prelude::*;
+        match (self.wanted.gv, self.wanted.dgv) {
+            (true, true) => gv
+                .par_iter_mut()
+                .zip(dgv.par_iter_mut())
+                .enumerate()
+                .try_for_each_init(Partitioner::new, |p, (i, (g, d))| {
+                    self.robot(p, i, Some(g), Some(d))
+                }),
+            (true, false) => gv
+                .par_iter_mut()
+                .enumerate()
+                .try_for_each_init(Partitioner::new, |p, (i, g)| {
+                    self.robot(p, i, Some(g), None)
+                }),
+            (false, true) => dgv
+                .par_iter_mut()
+                .enumerate()
+                .try_for_each_init(Partitioner::new, |p, (i, d)| {
+                    self.robot(p, i, None, Some(d))
+                }),
+            (false, false) => Ok(()),
+        }
+    }
+}
+
 /// Which cells one envelope pass builds.
 #[derive(Debug, Clone, Copy)]
 struct Wanted {
@@ -593,18 +661,26 @@ impl Partitioner {
         }
         // First range-query radius: about the nearest ring of neighbours (measured best).
         let spacing = (region.area() / n as f64).sqrt();
-        let guess = 1.5 * spacing + r_max;
+        let job = Job {
+            region,
+            disks,
+            tree: &tree,
+            r_max,
+            guess: 1.5 * spacing + r_max,
+            tolerance,
+            wanted,
+        };
+        #[cfg(feature = "parallel")]
+        if rayon::current_num_threads() > 1 && n >= PARALLEL_MIN_ROBOTS {
+            return job.run_parallel(gv, dgv);
+        }
         for i in 0..n {
-            let mut build = self.start(region, disks, i, r_max, wanted, true);
-            // Inputs were checked, so this cannot fail; the outputs are complete either way.
-            self.feed_from_tree(&mut build, disks, &tree, guess)?;
-            let gv_empty = build.gv_empty;
-            if wanted.gv {
-                self.emit(CellKind::Guaranteed, gv_empty, tolerance, &mut gv[i]);
-            }
-            if wanted.dgv {
-                self.emit(CellKind::DualGuaranteed, false, tolerance, &mut dgv[i]);
-            }
+            job.robot(
+                self,
+                i,
+                wanted.gv.then(|| &mut gv[i]),
+                wanted.dgv.then(|| &mut dgv[i]),
+            )?;
         }
         Ok(())
     }
@@ -909,5 +985,51 @@ mod tests {
             assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
             assert_eq!(a.vertices().len(), gv[i].vertices().len());
         }
+    }
+}
+
+#[cfg(all(test, feature = "parallel"))]
+mod parallel_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// gV + dgV, gV alone and dgV alone for `disks`, in a rayon pool of `threads` threads.
+    fn partitions(threads: usize, disks: &[Disk]) -> [Vec<Cell>; 4] {
+        let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(20.0, 20.0))
+            .expect("a square");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a pool");
+        pool.install(|| {
+            let mut p = Partitioner::new();
+            let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+            p.guaranteed_and_dual_cells_into(&region, disks, 1e-3, &mut gv, &mut dgv)
+                .expect("both");
+            let gv_alone = p.guaranteed_cells(&region, disks, 1e-3).expect("gV");
+            let dgv_alone = p.dual_guaranteed_cells(&region, disks, 1e-3).expect("dgV");
+            [gv, dgv, gv_alone, dgv_alone]
+        })
+    }
+
+    #[test]
+    fn parallel_partitions_equal_sequential_ones() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let disks: Vec<Disk> = (0..300)
+            .map(|_| {
+                let c = Point2::new(rng.random_range(0.0..20.0), rng.random_range(0.0..20.0));
+                Disk::new(c, rng.random_range(0.0..0.4)).expect("a disk")
+            })
+            .collect();
+        assert!(disks.len() >= PARALLEL_MIN_ROBOTS);
+        // One thread takes the sequential loop; three take rayon's.
+        let sequential = partitions(1, &disks);
+        let parallel = partitions(3, &disks);
+        assert_eq!(sequential, parallel);
+        assert!(
+            sequential[0].iter().any(Cell::is_empty),
+            "some disks overlap"
+        );
+        assert!(sequential[1].iter().all(|c| !c.is_empty()));
     }
 }

@@ -508,11 +508,11 @@ mod parallel_tests {
     use crate::planner::{Planner, RobotInput, StepInput};
     use crate::sim::Scenario;
 
-    /// Runs `steps` steps of the paper's scenario with 20 robots (λ > 0, so the bound's
+    /// Runs `steps` steps of the paper's scenario with `robots` robots (λ > 0, so the bound's
     /// gradient is threaded too) in a rayon pool of `threads` threads.
-    fn run_in_pool(threads: usize, steps: usize) -> Vec<crate::planner::StepOutput> {
+    fn run_in_pool(threads: usize, robots: usize, steps: usize) -> Vec<crate::planner::StepOutput> {
         let mut s = Scenario::paper();
-        s.robots.count = 20;
+        s.robots.count = robots;
         s.planner.centroid_error_weight = 0.5;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -544,10 +544,13 @@ mod parallel_tests {
 
     #[test]
     fn parallel_steps_equal_sequential_steps() {
-        // One thread takes the sequential path; three take rayon's.
-        let sequential = run_in_pool(1, 8);
-        let parallel = run_in_pool(3, 8);
-        assert_eq!(sequential, parallel);
-        assert!(sequential.iter().all(|o| o.expected_cost.is_finite()));
+        // One thread takes the sequential path; three take rayon's. 20 robots spread only the
+        // coverage work; 80 also the filters and the partition.
+        for robots in [20, 80] {
+            let sequential = run_in_pool(1, robots, 8);
+            let parallel = run_in_pool(3, robots, 8);
+            assert_eq!(sequential, parallel);
+            assert!(sequential.iter().all(|o| o.expected_cost.is_finite()));
+        }
     }
 }

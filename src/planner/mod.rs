@@ -33,7 +33,8 @@ use crate::error::Result;
 /// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
 /// [`GuaranteedCoverage`] to be a [`Planner`].
 ///
-/// With `parallel`, the per-robot work of a step (moments, bound, gradient) runs on rayon's
+/// With `parallel`, the per-robot work of a step (filters and partition from 64 robots up;
+/// moments, bound, gradient always) runs on rayon's
 /// threads, which share the density. Note that enabling the feature thus adds a `Sync`
 /// requirement on densities (every density of this crate, and the simulator's boxed
 /// scenario density, is `Sync`).
@@ -45,7 +46,8 @@ impl<T: Sync + ?Sized> MaybeSync for T {}
 /// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
 /// [`GuaranteedCoverage`] to be a [`Planner`].
 ///
-/// With `parallel`, the per-robot work of a step (moments, bound, gradient) runs on rayon's
+/// With `parallel`, the per-robot work of a step (filters and partition from 64 robots up;
+/// moments, bound, gradient always) runs on rayon's
 /// threads, which share the density; without it, nothing is required.
 #[cfg(not(feature = "parallel"))]
 pub trait MaybeSync {}

@@ -4,7 +4,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Point2, Vector3};
 
-use super::step::{RobotId, StepInput};
+use super::step::{RobotId, RobotInput, StepInput};
 use crate::control::{MomentumDescent, MomentumGains};
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
 use crate::estimation::{Association, EkfSlam, RangeBearing, SlamOptions, Unicycle};
@@ -127,33 +127,81 @@ impl Team {
         order: &[usize],
         use_landmarks: bool,
     ) -> Result<Vec<Estimate>> {
-        let mut out = Vec::with_capacity(order.len());
-        for (r, &k) in input.robots.iter().zip(order) {
-            let slam = &mut self.members[k].slam;
-            slam.predict(&r.odometry, input.dt)?;
-            let (mut fused, mut gated_out) = (0, 0);
-            if use_landmarks && !r.observations.is_empty() {
-                match slam.update(&r.observations) {
-                    Ok(report) => {
-                        for a in &report.associations {
-                            match a {
-                                Association::GatedOut { .. } => gated_out += 1,
-                                _ => fused += 1,
-                            }
-                        }
+        #[cfg(feature = "parallel")]
+        if rayon::current_num_threads() > 1 && order.len() >= PARALLEL_MIN_ROBOTS {
+            return self.estimate_parallel(input, order, use_landmarks);
+        }
+        input
+            .robots
+            .iter()
+            .zip(order)
+            .map(|(r, &k)| run_filter(&mut self.members[k].slam, r, k, input.dt, use_landmarks))
+            .collect()
+    }
+
+    /// [`estimate`](Self::estimate) on rayon's pool: the filters are independent, and
+    /// `order` (checked) sends each input to a different member. On an error every other
+    /// filter has still run; the error of the first failing robot in input order is returned.
+    #[cfg(feature = "parallel")]
+    fn estimate_parallel(
+        &mut self,
+        input: &StepInput,
+        order: &[usize],
+        use_landmarks: bool,
+    ) -> Result<Vec<Estimate>> {
+        use rayon::prelude::*;
+        let mut slot = vec![None; self.members.len()];
+        for (pos, &k) in order.iter().enumerate() {
+            slot[k] = Some(pos);
+        }
+        let mut done: Vec<(usize, Result<Estimate>)> = self
+            .members
+            .par_iter_mut()
+            .enumerate()
+            .filter_map(|(k, m)| {
+                let pos = slot[k]?;
+                let r = &input.robots[pos];
+                Some((pos, run_filter(&mut m.slam, r, k, input.dt, use_landmarks)))
+            })
+            .collect();
+        done.sort_unstable_by_key(|&(pos, _)| pos);
+        done.into_iter().map(|(_, e)| e).collect()
+    }
+}
+
+/// Teams smaller than this run their filters in turn even with the `parallel` feature.
+#[cfg(feature = "parallel")]
+const PARALLEL_MIN_ROBOTS: usize = 64;
+
+/// One robot's predict and update for a step: member `k`'s filter with input `r`.
+fn run_filter(
+    slam: &mut EkfSlam,
+    r: &RobotInput,
+    k: usize,
+    dt: f64,
+    use_landmarks: bool,
+) -> Result<Estimate> {
+    slam.predict(&r.odometry, dt)?;
+    let (mut fused, mut gated_out) = (0, 0);
+    if use_landmarks && !r.observations.is_empty() {
+        match slam.update(&r.observations) {
+            Ok(report) => {
+                for a in &report.associations {
+                    match a {
+                        Association::GatedOut { .. } => gated_out += 1,
+                        _ => fused += 1,
                     }
-                    Err(Error::SingularInnovation { .. }) => gated_out = r.observations.len(),
-                    Err(e) => return Err(e),
                 }
             }
-            out.push(Estimate {
-                member: k,
-                fused,
-                gated_out,
-            });
+            Err(Error::SingularInnovation { .. }) => gated_out = r.observations.len(),
+            Err(e) => return Err(e),
         }
-        Ok(out)
     }
+    Ok(Estimate {
+        member: k,
+        fused,
+        gated_out,
+    })
 }
 
 /// What the first half of a step gives either planner.
