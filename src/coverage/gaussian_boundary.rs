@@ -317,10 +317,9 @@ fn boundary(
         err: [0.0; K],
         ..sums
     };
-    let first = assemble(&sums, &o, rounding);
-    if first.mass > 0.0 && certified(&rule_free).is_some() {
+    if sums.mass > 0.0 && certified(&rule_free).is_some() {
         let on = o.coords.abs().max();
-        let budget = 0.25 * rel_tol * first.mass;
+        let budget = 0.25 * rel_tol * sums.mass;
         let limit = [
             budget / ((1.0 + on) * (1.0 + on)),
             budget * size / (1.0 + on),
@@ -349,14 +348,13 @@ fn boundary(
     if !tried_first && let Some(a) = recursion(SERIES_FALLBACK_SIZE) {
         return Some(a);
     }
-    let first = assemble(&sums, &o, rounding);
-    if !(first.mass > 0.0) {
+    if !(sums.mass > 0.0) {
         return None;
     }
     // Last: adaptive Gauss–Kronrod (7/15) per edge, asked for the relative tolerance that the
     // sums so far say the bound needs (or the rounding floor), and charged its own error
     // estimates.
-    let (m, on, a) = (first.mass, o.coords.abs().max(), &sums.abs);
+    let (m, on, a) = (sums.mass, o.coords.abs().max(), &sums.abs);
     let budget = 0.25 * rel_tol * m;
     let t = [
         budget / a[0],

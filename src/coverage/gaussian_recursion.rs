@@ -186,7 +186,6 @@ pub(crate) fn recursion_moments(
             &be,
             o.x,
             order,
-            ls,
             size_pow_tail(size, order, mass_bound),
             wanted,
         );
@@ -287,10 +286,10 @@ fn assemble(
     be: &Table,
     ox_signed: f64,
     order: usize,
-    ls: usize,
     tail: [[f64; 2]; 3],
     wanted: Wanted,
 ) -> Assembled {
+    let ls = wanted.ls();
     // a[l][k] for k = 0..order, then the bounds: rule and rounding, truncation, arithmetic.
     let mut a: Table = [[0.0; SERIES_LEN]; 3];
     for l in 0..ls {

@@ -85,41 +85,31 @@ impl Envelope {
             let u = p - center;
             u / u.norm()
         };
-        match first {
-            None => {
-                self.closed = true;
-                let mut prev = angle(&v[0]);
-                for k in 0..n {
-                    self.theta.push(prev);
-                    self.dirs.push(unit(&v[k]));
-                    self.owner.push(k);
-                    let mut next = angle(&v[(k + 1) % n]);
-                    while next <= prev {
-                        next += TAU;
-                    }
-                    prev = next;
-                }
-                self.end = self.theta[0] + TAU;
-                self.end_dir = self.dirs[0];
+        // Closed: all n edges from edge 0; open: the visible chain from `first` to the edge
+        // that passes through the centre.
+        self.closed = first.is_none();
+        let mut k = first.unwrap_or(0);
+        let mut prev = angle(&v[k]);
+        for _ in 0..n {
+            if !self.closed && on_edge(k) {
+                break;
             }
-            Some(first) => {
-                self.closed = false;
-                let mut prev = angle(&v[first]);
-                let mut k = first;
-                while !on_edge(k) {
-                    self.theta.push(prev);
-                    self.dirs.push(unit(&v[k]));
-                    self.owner.push(k);
-                    let mut next = angle(&v[(k + 1) % n]);
-                    while next <= prev {
-                        next += TAU;
-                    }
-                    prev = next;
-                    k = (k + 1) % n;
-                }
-                self.end = prev;
-                self.end_dir = unit(&v[k]);
+            self.theta.push(prev);
+            self.dirs.push(unit(&v[k]));
+            self.owner.push(k);
+            let mut next = angle(&v[(k + 1) % n]);
+            while next <= prev {
+                next += TAU;
             }
+            prev = next;
+            k = (k + 1) % n;
+        }
+        if self.closed {
+            self.end = self.theta[0] + TAU;
+            self.end_dir = self.dirs[0];
+        } else {
+            self.end = prev;
+            self.end_dir = unit(&v[k]);
         }
         self.update_radii();
     }

@@ -731,11 +731,14 @@ impl Partitioner {
         check_index(i, sites.len())?;
         check_team(region, sites.iter().copied())?;
         self.sort_by_distance(sites.iter().copied(), sites[i], i);
-        let mut cell = Cell::empty(CellKind::Voronoi, sites[i]);
         let nearest = self.by_distance.iter().map(|&(d, j)| (j, d * d));
-        let vertices = cell.reset(CellKind::Voronoi, sites[i]);
-        clip_site_nearest_first(region, sites, i, nearest, &mut self.clip, vertices);
-        Ok(cell)
+        let mut vertices = Vec::new();
+        clip_site_nearest_first(region, sites, i, nearest, &mut self.clip, &mut vertices);
+        Ok(Cell::from_star_polygon(
+            CellKind::Voronoi,
+            sites[i],
+            vertices,
+        ))
     }
 
     /// Robot `i`'s guaranteed Voronoi cell, using only the robots that can bound it.
