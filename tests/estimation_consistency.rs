@@ -2,8 +2,8 @@
 //! landmarks.
 
 use coverage_control::estimation::{
-    Association, EkfSlam, MotionModel, Observation, ObservationModel, RangeBearing, SlamOptions,
-    Unicycle, pose_error, wrap_angle,
+    Association, EkfSlam, Linearization, MotionModel, Observation, ObservationModel, RangeBearing,
+    SlamOptions, Unicycle, pose_error, wrap_angle,
 };
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 use rand::SeedableRng;
@@ -160,7 +160,7 @@ fn monte_carlo(options: SlamOptions, first_seed: u64) -> (Vec<f64>, usize, usize
                                 wrong += 1;
                             }
                         }
-                        Association::GatedOut { .. } => {}
+                        _ => {}
                     }
                 }
                 sum[step] += slam.pose_nees(truth).unwrap();
@@ -174,7 +174,8 @@ fn window_mean(v: &[f64], from: usize, to: usize) -> f64 {
     v[from..=to].iter().sum::<f64>() / (to - from + 1) as f64
 }
 
-fn check_consistency(options: SlamOptions, label: &str) {
+/// Mean pose NEES over the assertion horizon and over the last 200 steps reported.
+fn check_consistency(options: SlamOptions, label: &str) -> (f64, f64) {
     let (mean, wrong, fused) = monte_carlo(options, 1000);
     let (lo, hi) = mean_nees_interval(RUNS);
     let window = window_mean(&mean, 1, HORIZON);
@@ -191,11 +192,36 @@ fn check_consistency(options: SlamOptions, label: &str) {
         "{label}: window mean NEES {window} outside [{lo}, {hi}]"
     );
     assert_eq!(wrong, 0, "{label}: wrong associations");
+    (window, window_mean(&mean, 801, 1000))
 }
 
 #[test]
 fn pose_nees_is_consistent_with_known_ids() {
     check_consistency(SlamOptions::default(), "known ids");
+}
+
+#[test]
+fn first_estimates_jacobians_are_consistent_and_drift_less() {
+    let fej = SlamOptions {
+        linearization: Linearization::FirstEstimates,
+        ..SlamOptions::default()
+    };
+    let (_, fej_late) = check_consistency(fej, "first-estimates Jacobians");
+    let (_, std_late) = {
+        let (mean, _, _) = monte_carlo(SlamOptions::default(), 1000);
+        (0.0, window_mean(&mean, 801, 1000))
+    };
+    eprintln!(
+        "steps 801-1000: mean pose NEES {fej_late:.3} (FEJ) against {std_late:.3} (standard)"
+    );
+    // FEJ gains no spurious heading information: it is not over-confident at the end of
+    // the long run either, nor more so than the standard filter on the same seeds.
+    let (_, hi) = mean_nees_interval(RUNS);
+    assert!(fej_late < hi, "FEJ late NEES {fej_late}");
+    assert!(
+        fej_late <= std_late,
+        "FEJ {fej_late} vs standard {std_late}"
+    );
 }
 
 #[test]

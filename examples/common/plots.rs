@@ -336,6 +336,8 @@ pub enum Mark {
     Triangle,
     /// A ring.
     Ring(ShapeStyle),
+    /// A cross.
+    Cross(ShapeStyle),
     /// A filled square.
     Fill(RGBAColor),
 }
@@ -361,6 +363,7 @@ where
             }
             Mark::Triangle => area.draw(&TriangleMarker::new((x + 13, y), 6, BLACK.filled()))?,
             Mark::Ring(style) => area.draw(&Circle::new((x + 13, y), 7, *style))?,
+            Mark::Cross(style) => area.draw(&Cross::new((x + 13, y), 6, *style))?,
             Mark::Fill(color) => area.draw(&Rectangle::new(
                 [(x, y - 7), (x + 26, y + 7)],
                 color.filled(),

@@ -1,17 +1,18 @@
 //! EKF-SLAM: a joint Gaussian belief over a robot pose and a growing map of point landmarks.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, Matrix2, Matrix2x3, Matrix3};
 use nalgebra::{Point2, Vector2, Vector3};
 
-use super::association::{Association, AssociationMode, UpdateReport};
+use super::association::{Advance, Association, AssociationMode, Rejection, UpdateReport};
+use super::calibration::InnovationMonitor;
 use super::checks::{positive_semidefinite2, positive_semidefinite3};
 use super::disk::uncertainty_radius;
 use super::motion::MotionModel;
 use super::nees::pose_nees;
 use super::observation::{Observation, ObservationModel};
-use super::options::SlamOptions;
+use super::options::{Linearization, SlamOptions};
 use super::{RangeBearing, Unicycle};
 use crate::angle::wrap_angle;
 use crate::error::{Error, Result, ensure_finite, ensure_finite_point, ensure_positive};
@@ -74,9 +75,15 @@ pub struct EkfSlam<M = Unicycle, O = RangeBearing> {
     /// Scratch columns of $L$ (length `cap`), reused across updates.
     l0: Vec<f64>,
     l1: Vec<f64>,
-    /// Copy of the live state taken before a multi-observation update, to undo it on error.
-    backup_mean: Vec<f64>,
-    backup_cov: Vec<f64>,
+    /// Each landmark's first estimate, for [`Linearization::FirstEstimates`].
+    first_estimates: Vec<Point2<f64>>,
+    /// The pose as last predicted, $\hat x_{k|k-1}$ (FEJ linearisation point).
+    predicted_pose: Vector3<f64>,
+    /// The filter's clock (stamped calls), and the control held since its last change.
+    time: Option<f64>,
+    held_control: Vector2<f64>,
+    ignored: HashSet<usize>,
+    monitor: InnovationMonitor,
 }
 
 /// Everything about one measurement–landmark pair that the gate and the update need.
@@ -134,9 +141,155 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             index_of_id: HashMap::new(),
             l0: vec![0.0; cap],
             l1: vec![0.0; cap],
-            backup_mean: Vec::new(),
-            backup_cov: Vec::new(),
+            first_estimates: Vec::new(),
+            predicted_pose: Vector3::new(
+                initial_pose.x,
+                initial_pose.y,
+                wrap_angle(initial_pose.z),
+            ),
+            time: None,
+            held_control: Vector2::zeros(),
+            ignored: HashSet::new(),
+            monitor: InnovationMonitor::default(),
         })
+    }
+
+    /// Observations with any of these ids are reported as [`Association::Ignored`] and not
+    /// used (other robots' markers, known misreads). Adds to the ids already ignored.
+    pub fn ignore_ids(&mut self, ids: impl IntoIterator<Item = usize>) {
+        self.ignored.extend(ids);
+    }
+
+    /// Whether observations with id `id` are ignored.
+    pub fn is_ignored(&self, id: usize) -> bool {
+        self.ignored.contains(&id)
+    }
+
+    /// The normalised innovations of the fused observations so far, and the disk
+    /// calibration they give (see [`InnovationMonitor`]).
+    pub fn innovation_monitor(&self) -> &InnovationMonitor {
+        &self.monitor
+    }
+
+    /// Replaces the innovation monitor (to change its window, or to carry one over).
+    pub fn set_innovation_monitor(&mut self, monitor: InnovationMonitor) {
+        self.monitor = monitor;
+    }
+
+    /// The filter's clock: the stamp of the last stamped call
+    /// ([`predict_to`](Self::predict_to), [`set_control`](Self::set_control),
+    /// [`update_at`](Self::update_at)), `None` before the first.
+    pub fn time(&self) -> Option<f64> {
+        self.time
+    }
+
+    /// The control held by the stamped calls (zero until the first
+    /// [`set_control`](Self::set_control)).
+    pub fn held_control(&self) -> Vector2<f64> {
+        self.held_control
+    }
+
+    /// Predicts with the held control from the clock to `time` (zero-order hold, as odometry
+    /// and velocity commands are logged) and moves the clock there.
+    ///
+    /// - The first stamp starts the clock ([`Advance::Started`]); nothing moves.
+    /// - A stamp equal to the clock changes nothing ([`Advance::Repeated`]).
+    /// - A stamp before the clock changes nothing ([`Advance::Late`]): the filter never
+    ///   predicts backwards.
+    ///
+    /// ```
+    /// use coverage_control::estimation::{Advance, EkfSlam, RangeBearing, SlamOptions, Unicycle};
+    /// use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+    ///
+    /// let motion = Unicycle::per_second(Matrix2::from_diagonal(&Vector2::new(1e-3, 1e-3)))?;
+    /// let sensor = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.01, 1e-3)), 8.0, 1.0)?;
+    /// let mut slam = EkfSlam::new(Vector3::zeros(), Matrix3::zeros(), motion, sensor, SlamOptions::default())?;
+    /// assert_eq!(slam.set_control(100.0, Vector2::new(0.5, 0.0))?, Advance::Started);
+    /// assert_eq!(slam.set_control(100.0, Vector2::new(1.0, 0.0))?, Advance::Repeated); // last one wins
+    /// assert_eq!(slam.predict_to(102.0)?, Advance::Predicted { dt: 2.0 });
+    /// assert!((slam.pose().x - 2.0).abs() < 1e-12);
+    /// assert_eq!(slam.predict_to(101.5)?, Advance::Late { lag: 0.5 });
+    /// assert_eq!(slam.time(), Some(102.0));
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite stamp or a prediction that is not finite; the
+    /// filter (clock included) is unchanged on error.
+    pub fn predict_to(&mut self, time: f64) -> Result<Advance> {
+        ensure_finite("time stamp", time)?;
+        let Some(now) = self.time else {
+            self.time = Some(time);
+            return Ok(Advance::Started);
+        };
+        if time == now {
+            return Ok(Advance::Repeated);
+        }
+        if time < now {
+            return Ok(Advance::Late { lag: now - time });
+        }
+        let dt = time - now;
+        // A stamp a few ulps after the clock gives a step too short to move anything.
+        if dt > 0.0 {
+            let control = self.held_control;
+            self.predict(&control, dt)?;
+        }
+        self.time = Some(time);
+        Ok(Advance::Predicted { dt })
+    }
+
+    /// Predicts to `time` with the control held so far, then holds `control` from there on:
+    /// one record of a velocity or odometry log. With repeated stamps the last control wins;
+    /// a late control is held from the clock on.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite stamp, control or prediction; the filter is
+    /// unchanged on error.
+    pub fn set_control(&mut self, time: f64, control: Vector2<f64>) -> Result<Advance> {
+        ensure_finite("control v", control.x)?;
+        ensure_finite("control omega", control.y)?;
+        let advance = self.predict_to(time)?;
+        self.held_control = control;
+        Ok(advance)
+    }
+
+    /// Predicts to `time` with the held control, then fuses `observations` taken at that time
+    /// ([`update`](Self::update)); the report's `advance` says how the clock moved.
+    ///
+    /// A batch stamped before the clock (out of order) by at most
+    /// [`SlamOptions::max_measurement_lag`] is fused at the current pose with its innovation
+    /// covariance grown by the motion over the lag (the process noise of the held control over
+    /// the lag, plus the displacement $(|v|\,\ell, |v|\,\ell, |\omega|\,\ell)$ as a standard
+    /// deviation, since the pose is not rolled back); an older batch is rejected
+    /// ([`Rejection::TooLate`]).
+    ///
+    /// # Errors
+    /// As [`predict_to`](Self::predict_to); then as [`update`](Self::update).
+    pub fn update_at(&mut self, time: f64, observations: &[Observation]) -> Result<UpdateReport> {
+        let advance = self.predict_to(time)?;
+        let extra = match advance {
+            Advance::Late { lag } if lag > self.options.max_measurement_lag => {
+                return Ok(UpdateReport {
+                    associations: vec![
+                        Association::Rejected(Rejection::TooLate);
+                        observations.len()
+                    ],
+                    advance: Some(advance),
+                });
+            }
+            Advance::Late { lag } => {
+                let u = self.held_control;
+                let pose = self.pose();
+                let drift = Vector3::new(u.x.abs() * lag, u.x.abs() * lag, u.y.abs() * lag);
+                let q = self.motion.process_noise(&pose, &u, lag)
+                    + Matrix3::from_diagonal(&drift.component_mul(&drift));
+                q.iter().all(|v| v.is_finite()).then_some(q)
+            }
+            _ => None,
+        };
+        let mut report = self.update_with(observations, extra.as_ref());
+        report.advance = Some(advance);
+        Ok(report)
     }
 
     /// The motion model.
@@ -231,6 +384,17 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         uncertainty_radius(&self.position_covariance(), confidence)
     }
 
+    /// The radius of the calibrated disk: [`uncertainty_radius`](Self::uncertainty_radius)
+    /// grown by $\sqrt{\max(1, \hat\lambda)}$, the square root of the
+    /// [`innovation_monitor`](Self::innovation_monitor)'s disk scale. Use it where the models
+    /// may be too confident (real sensors): it needs no ground truth.
+    ///
+    /// # Errors
+    /// As [`uncertainty_radius`](Self::uncertainty_radius).
+    pub fn calibrated_uncertainty_radius(&self, confidence: f64) -> Result<f64> {
+        Ok(self.uncertainty_radius(confidence)? * self.monitor.disk_scale().sqrt())
+    }
+
     /// The uncertainty disk as (centre, radius): [`position`](Self::position) and
     /// [`uncertainty_radius`](Self::uncertainty_radius).
     ///
@@ -292,9 +456,23 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         ensure_finite("control omega", control.y)?;
         ensure_positive("time step", dt)?;
         let pose = self.pose();
-        let f = self.motion.jacobian_state(&pose, control, dt);
-        let q = self.motion.process_noise(&pose, control, dt);
         let next = self.motion.propagate(&pose, control, dt);
+        let f = match self.options.linearization {
+            Linearization::Current => self.motion.jacobian_state(&pose, control, dt),
+            // The displacement between the last two predictions, not from the update.
+            Linearization::FirstEstimates => Matrix3::new(
+                1.0,
+                0.0,
+                -(next.y - self.predicted_pose.y),
+                0.0,
+                1.0,
+                next.x - self.predicted_pose.x,
+                0.0,
+                0.0,
+                1.0,
+            ),
+        };
+        let q = self.motion.process_noise(&pose, control, dt);
         let prr = f * self.pose_covariance() * f.transpose() + q;
         if !(next
             .iter()
@@ -309,6 +487,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         }
         // Nothing can fail from here on.
         self.mean.fixed_rows_mut::<3>(0).copy_from(&next);
+        self.predicted_pose = next;
         self.cov
             .fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&((prr + prr.transpose()) * 0.5));
@@ -323,86 +502,79 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     }
 
     /// Corrects the belief with a batch of observations, processed one after another in
-    /// input order, and reports what happened to each (fused, created a landmark, or gated
-    /// out; see [`SlamOptions`] and [`AssociationMode`]).
+    /// input order, and reports what happened to each: fused, created a landmark, gated out
+    /// (see [`SlamOptions`] and [`AssociationMode`]), ignored by id
+    /// ([`ignore_ids`](Self::ignore_ids)), or rejected ([`Rejection`]: a non-finite or
+    /// negative measurement, a missing or unknown id, a singular innovation). One bad
+    /// observation never costs the others: the rest of the batch is used as if it were
+    /// absent.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] / [`Error::Negative`] for a bad range or bearing;
-    /// [`Error::InvalidParameter`] for an observation without id in known-id mode;
-    /// [`Error::UnknownLandmark`] for an id the map does not hold when landmark creation is
-    /// off; [`Error::SingularInnovation`] if an innovation covariance is not positive definite
-    /// (e.g. a landmark estimated at the robot's position). On any error the filter is left as
-    /// it was before the call.
+    /// None at present: every problem with an observation is reported in the
+    /// [`UpdateReport`] instead (the `Result` leaves room for filters that can fail as a
+    /// whole).
     pub fn update(&mut self, observations: &[Observation]) -> Result<UpdateReport> {
-        for (index, obs) in observations.iter().enumerate() {
-            self.sensor
-                .validate_measurement(&obs.measurement(), index)?;
-            if self.options.association == AssociationMode::KnownIds {
-                let id = obs.id.ok_or_else(|| Error::InvalidParameter {
-                    name: format!("observation {index} id"),
-                    reason: "known-id association needs an id".into(),
-                })?;
-                if !self.options.create_landmarks && !self.index_of_id.contains_key(&id) {
-                    return Err(Error::UnknownLandmark { index, id });
-                }
-            }
-        }
-        // Each observation checks everything before it mutates, so only a batch can fail
-        // half-way.
-        let backup = observations.len() > 1;
-        if backup {
-            self.save();
-        }
-        let saved = (self.n, self.ids.len());
-        let mut report = UpdateReport {
-            associations: Vec::with_capacity(observations.len()),
-        };
-        for (index, obs) in observations.iter().enumerate() {
-            match self.process(index, obs) {
-                Ok(a) => report.associations.push(a),
-                Err(e) => {
-                    if backup {
-                        self.restore(saved.0, saved.1);
-                    }
-                    return Err(e);
-                }
-            }
-        }
-        Ok(report)
+        Ok(self.update_with(observations, None))
     }
 
-    fn process(&mut self, index: usize, obs: &Observation) -> Result<Association> {
+    /// [`update`](Self::update) with an extra pose covariance added into every innovation.
+    fn update_with(
+        &mut self,
+        observations: &[Observation],
+        extra: Option<&Matrix3<f64>>,
+    ) -> UpdateReport {
+        let mut report = UpdateReport {
+            associations: Vec::with_capacity(observations.len()),
+            advance: None,
+        };
+        for (index, obs) in observations.iter().enumerate() {
+            let a = self.process(index, obs, extra);
+            report.associations.push(a);
+        }
+        report
+    }
+
+    fn process(
+        &mut self,
+        index: usize,
+        obs: &Observation,
+        extra: Option<&Matrix3<f64>>,
+    ) -> Association {
         let z = obs.measurement();
+        if obs.id.is_some_and(|id| self.ignored.contains(&id)) {
+            return Association::Ignored;
+        }
+        if self.sensor.validate_measurement(&z, index).is_err() {
+            return Association::Rejected(Rejection::InvalidMeasurement);
+        }
         match (self.options.association, obs.id) {
             (AssociationMode::KnownIds, Some(id)) => match self.index_of_id.get(&id).copied() {
                 Some(k) => {
-                    let inn = self
-                        .innovation(k, &z)
-                        .ok_or(Error::SingularInnovation { index })?;
+                    let Some(inn) = self.innovation(k, &z, extra) else {
+                        return Association::Rejected(Rejection::SingularInnovation);
+                    };
                     let d2 = inn.w.norm_squared();
+                    self.record_innovation(k, &inn);
                     if self.options.gate_known_ids && d2 > self.gate {
-                        return Ok(Association::GatedOut {
+                        return Association::GatedOut {
                             nearest: Some(k),
                             distance_squared: d2,
-                        });
+                        };
                     }
                     self.fuse(k, &inn);
-                    Ok(Association::Fused {
+                    Association::Fused {
                         landmark: k,
                         distance_squared: d2,
-                    })
+                    }
                 }
-                None => self.create(index, Some(id), &z),
+                None if self.options.create_landmarks => self.create(Some(id), &z),
+                None => Association::Rejected(Rejection::UnknownLandmark),
             },
-            // Validated in `update`.
-            (AssociationMode::KnownIds, None) => Err(Error::InvalidParameter {
-                name: format!("observation {index} id"),
-                reason: "known-id association needs an id".into(),
-            }),
+            (AssociationMode::KnownIds, None) => Association::Rejected(Rejection::MissingId),
             (AssociationMode::NearestNeighbour, _) => {
                 let mut best: Option<(usize, Innovation, f64)> = None;
                 for k in 0..self.ids.len() {
-                    if let Some(inn) = self.innovation(k, &z) {
+                    if let Some(inn) = self.innovation(k, &z, extra) {
                         let d2 = inn.w.norm_squared();
                         if best.as_ref().is_none_or(|b| d2 < b.2) {
                             best = Some((k, inn, d2));
@@ -411,22 +583,23 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
                 }
                 match best {
                     Some((k, inn, d2)) if d2 <= self.gate => {
+                        self.record_innovation(k, &inn);
                         self.fuse(k, &inn);
-                        Ok(Association::Fused {
+                        Association::Fused {
                             landmark: k,
                             distance_squared: d2,
-                        })
+                        }
                     }
                     _ => {
                         let (nearest, d2) =
                             best.map_or((None, f64::INFINITY), |b| (Some(b.0), b.2));
                         if self.options.create_landmarks && d2 > self.new_landmark_gate {
-                            self.create(index, None, &z)
+                            self.create(None, &z)
                         } else {
-                            Ok(Association::GatedOut {
+                            Association::GatedOut {
                                 nearest,
                                 distance_squared: d2,
-                            })
+                            }
                         }
                     }
                 }
@@ -435,24 +608,44 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     }
 
     /// Innovation, Jacobians and factored $S$ of measurement `z` against landmark `k`, from
-    /// the four 2–3 wide blocks of $P$ that $H$ touches: $O(1)$. `None` if $S$ is not
-    /// positive definite or anything is not finite.
-    fn innovation(&self, k: usize, z: &Vector2<f64>) -> Option<Innovation> {
+    /// the four 2–3 wide blocks of $P$ that $H$ touches: $O(1)$. `extra` is a pose covariance
+    /// added into $S$ (late measurements). `None` if $S$ is not positive definite or anything
+    /// is not finite.
+    fn innovation(
+        &self,
+        k: usize,
+        z: &Vector2<f64>,
+        extra: Option<&Matrix3<f64>>,
+    ) -> Option<Innovation> {
         let a = POSE + 2 * k;
         let pose = self.pose();
         let lm = Point2::new(self.mean[a], self.mean[a + 1]);
         let predicted = self.sensor.observe(&pose, &lm);
-        let hr = self.sensor.jacobian_pose(&pose, &lm);
-        let hl = self.sensor.jacobian_landmark(&pose, &lm);
+        let (hr, hl) = match self.options.linearization {
+            Linearization::Current => (
+                self.sensor.jacobian_pose(&pose, &lm),
+                self.sensor.jacobian_landmark(&pose, &lm),
+            ),
+            Linearization::FirstEstimates => {
+                let first = self.first_estimates[k];
+                (
+                    self.sensor.jacobian_pose(&self.predicted_pose, &first),
+                    self.sensor.jacobian_landmark(&self.predicted_pose, &first),
+                )
+            }
+        };
         let prr = self.cov.fixed_view::<3, 3>(0, 0);
         let prl = self.cov.fixed_view::<3, 2>(0, a);
         let pll = self.cov.fixed_view::<2, 2>(a, a);
         let cross = hr * prl * hl.transpose();
-        let s = hr * prr * hr.transpose()
+        let mut s = hr * prr * hr.transpose()
             + cross
             + cross.transpose()
             + hl * pll * hl.transpose()
-            + self.sensor.noise();
+            + self.sensor.noise_at(&predicted);
+        if let Some(q) = extra {
+            s += hr * q * hr.transpose();
+        }
         let s = (s + s.transpose()) * 0.5;
         let nu = self.sensor.residual(z, &predicted);
         if !s.iter().chain(nu.iter()).all(|v| v.is_finite()) {
@@ -464,6 +657,16 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         w.iter()
             .all(|v| v.is_finite())
             .then_some(Innovation { nu, hr, hl, c, w })
+    }
+
+    /// Feeds the innovation monitor: $\epsilon$ and $\nu_i/\sqrt{S_{ii}}$ (from $S = CC^\top$).
+    fn record_innovation(&mut self, k: usize, inn: &Innovation) {
+        let (c00, c10, c11) = (inn.c.m11, inn.c.m21, inn.c.m22);
+        let s00 = c00 * c00;
+        let s11 = c10 * c10 + c11 * c11;
+        let z = Vector2::new(inn.nu.x / s00.sqrt(), inn.nu.y / s11.sqrt());
+        self.monitor
+            .record(k, self.time, z, inn.w.norm_squared(), 2);
     }
 
     /// The Kalman update for one measurement of landmark `k`: $O(n)$ for $B = PH^\top$, $O(n^2)$
@@ -516,13 +719,13 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
 
     /// Appends the landmark that measurement `z` implies, with the inverse-observation
     /// cross-covariances. Checks everything before it mutates.
-    fn create(&mut self, index: usize, id: Option<usize>, z: &Vector2<f64>) -> Result<Association> {
+    fn create(&mut self, id: Option<usize>, z: &Vector2<f64>) -> Association {
         let pose = self.pose();
         let lm = self.sensor.landmark_from(&pose, z);
         let jx = self.sensor.inverse_jacobian_pose(&pose, z);
         let jz = self.sensor.inverse_jacobian_measurement(&pose, z);
         let pll = jx * self.pose_covariance() * jx.transpose()
-            + jz * self.sensor.noise() * jz.transpose();
+            + jz * self.sensor.noise_at(z) * jz.transpose();
         let pll = (pll + pll.transpose()) * 0.5;
         if !(lm
             .coords
@@ -531,7 +734,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             .chain(pll.iter())
             .all(|v| v.is_finite()))
         {
-            return Err(Error::SingularInnovation { index });
+            return Association::Rejected(Rejection::SingularInnovation);
         }
         let n = self.n;
         self.reserve(n + 2);
@@ -544,9 +747,9 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
                 .copy_from(&c.transpose());
         }
         self.cov.fixed_view_mut::<2, 2>(n, n).copy_from(&pll);
-        Ok(Association::Created {
+        Association::Created {
             landmark: self.append(id, lm),
-        })
+        }
     }
 
     /// Records a landmark whose covariance rows are already written at `n..n + 2`.
@@ -557,6 +760,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         self.n = n + 2;
         let k = self.ids.len();
         self.ids.push(id);
+        self.first_estimates.push(position);
         if let Some(id) = id {
             self.index_of_id.insert(id, k);
         }
@@ -574,32 +778,6 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         self.l0.resize(cap, 0.0);
         self.l1.resize(cap, 0.0);
         self.cap = cap;
-    }
-
-    fn save(&mut self) {
-        let n = self.n;
-        self.backup_mean.clear();
-        self.backup_mean
-            .extend_from_slice(&self.mean.as_slice()[..n]);
-        self.backup_cov.clear();
-        let data = self.cov.as_slice();
-        for j in 0..n {
-            self.backup_cov
-                .extend_from_slice(&data[j * self.cap..j * self.cap + n]);
-        }
-    }
-
-    fn restore(&mut self, n: usize, landmarks: usize) {
-        self.mean.as_mut_slice()[..n].copy_from_slice(&self.backup_mean);
-        let cap = self.cap;
-        let data = self.cov.as_mut_slice();
-        for (j, col) in self.backup_cov.chunks_exact(n).enumerate() {
-            data[j * cap..j * cap + n].copy_from_slice(col);
-        }
-        self.n = n;
-        for id in self.ids.drain(landmarks..).flatten() {
-            self.index_of_id.remove(&id);
-        }
     }
 }
 

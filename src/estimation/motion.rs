@@ -30,13 +30,22 @@ pub trait MotionModel {
         dt: f64,
     ) -> Matrix3x2<f64>;
 
-    /// $Q$, the covariance of the error in the control actually applied over one step.
+    /// $Q$, the nominal covariance of the error in the control actually applied over one step
+    /// (see [`control_noise_at`](Self::control_noise_at)).
     fn control_noise(&self) -> Matrix2<f64>;
 
-    /// The process noise on the pose, $G Q G^\top$.
+    /// $Q(u, \Delta t)$, the covariance of the control error for control `control` held `dt`
+    /// seconds. The default is the constant [`control_noise`](Self::control_noise); models
+    /// whose noise scales with speed or with time override it.
+    fn control_noise_at(&self, control: &Vector2<f64>, dt: f64) -> Matrix2<f64> {
+        let _ = (control, dt);
+        self.control_noise()
+    }
+
+    /// The process noise on the pose, $G\,Q(u, \Delta t)\,G^\top$.
     fn process_noise(&self, pose: &Vector3<f64>, control: &Vector2<f64>, dt: f64) -> Matrix3<f64> {
         let g = self.jacobian_control(pose, control, dt);
-        g * self.control_noise() * g.transpose()
+        g * self.control_noise_at(control, dt) * g.transpose()
     }
 }
 
@@ -50,6 +59,26 @@ pub enum UnicycleMode {
     /// The forward-Euler step $x' = x + v\,\Delta t \cos\theta$, $y' = y + v\,\Delta t \sin\theta$,
     /// $\theta' = \theta + \omega\,\Delta t$.
     Euler,
+}
+
+/// What the control-noise matrices of a [`Unicycle`] mean.
+///
+/// With base matrix $Q_0$ and speed gains $A = \begin{pmatrix}a_{vv} & a_{v\omega}\\ a_{\omega v} & a_{\omega\omega}\end{pmatrix}$,
+/// the control error of one step has covariance
+/// $$Q(u) = Q_0 + \operatorname{diag}\big(a_{vv} v^2 + a_{v\omega}\omega^2,\ a_{\omega v} v^2 + a_{\omega\omega}\omega^2\big)$$
+/// ([`PerStep`](Self::PerStep)), or $Q(u)/\Delta t$ ([`PerSecond`](Self::PerSecond)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NoiseTimeBase {
+    /// Covariance of the control error of each step, whatever its length (units (m/s)² and
+    /// (rad/s)²). Pose noise then shrinks with the step as $\Delta t^2$, so a filter's belief
+    /// depends on how often it is fed: right for a simulator with a fixed step.
+    #[default]
+    PerStep,
+    /// Power spectral density of a white control error (units (m/s)²·s and (rad/s)²·s): the
+    /// step's covariance is $Q(u)/\Delta t$ and the pose noise $G Q G^\top$ grows as
+    /// $\Delta t$, so $k$ steps of $\Delta t/k$ give the same uncertainty as one of $\Delta t$
+    /// (to first order). Right for real logs, whose stamps are irregular.
+    PerSecond,
 }
 
 /// The unicycle: control $u = (v, \omega)$, forward speed in m/s and turn rate in rad/s.
@@ -79,6 +108,9 @@ pub struct Unicycle {
     control_noise: Matrix2<f64>,
     control_noise_sqrt: Matrix2<f64>,
     mode: UnicycleMode,
+    /// $A$ of [`NoiseTimeBase`]: variance added per squared speed.
+    speed_gains: Matrix2<f64>,
+    time_base: NoiseTimeBase,
 }
 
 /// $\frac{\sin s}{s}$ and its derivative, by Taylor series near 0 where the quotient cancels.
@@ -109,7 +141,87 @@ impl Unicycle {
             control_noise,
             control_noise_sqrt: sqrt_psd2(&control_noise),
             mode: UnicycleMode::ExactArc,
+            speed_gains: Matrix2::zeros(),
+            time_base: NoiseTimeBase::PerStep,
         })
+    }
+
+    /// A unicycle whose control error is white noise of power spectral density
+    /// `density` ((m/s)²·s, (rad/s)²·s; [`NoiseTimeBase::PerSecond`]): the uncertainty after a
+    /// time does not depend on how many steps it was split into.
+    ///
+    /// ```
+    /// use coverage_control::estimation::{MotionModel, Unicycle};
+    /// use nalgebra::{Matrix2, Vector2, Vector3};
+    ///
+    /// let robot = Unicycle::per_second(Matrix2::from_diagonal(&Vector2::new(1e-3, 1e-3)))?;
+    /// let (x, u) = (Vector3::zeros(), Vector2::new(0.5, 0.0));
+    /// // Heading variance after one second: 1e-3, in one step or in ten.
+    /// assert!((robot.process_noise(&x, &u, 1.0)[(2, 2)] - 1e-3).abs() < 1e-15);
+    /// assert!((robot.process_noise(&x, &u, 0.1)[(2, 2)] * 10.0 - 1e-3).abs() < 1e-15);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn per_second(density: Matrix2<f64>) -> Result<Self> {
+        let mut m = Self::new(density)?;
+        m.time_base = NoiseTimeBase::PerSecond;
+        Ok(m)
+    }
+
+    /// The same model with control noise that grows with speed: the gains $A$ of
+    /// [`NoiseTimeBase`] (non-negative, row $v$ then row $\omega$; `gains[(0, 1)]` is the
+    /// variance of $v$ added per unit $\omega^2$). A robot at rest then has only the base noise.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`](crate::Error::NonFinite) or
+    /// [`Error::Negative`](crate::Error::Negative) for a bad gain.
+    pub fn with_speed_noise(mut self, gains: Matrix2<f64>) -> Result<Self> {
+        for (k, g) in gains.iter().enumerate() {
+            crate::error::ensure_finite(format!("speed noise gain {k}"), *g)?;
+            if *g < 0.0 {
+                return Err(crate::Error::Negative {
+                    what: format!("speed noise gain {k}"),
+                    value: *g,
+                });
+            }
+        }
+        self.speed_gains = gains;
+        Ok(self)
+    }
+
+    /// What the noise matrices mean.
+    pub fn time_base(&self) -> NoiseTimeBase {
+        self.time_base
+    }
+
+    /// The speed gains $A$ (zero unless [`with_speed_noise`](Self::with_speed_noise)).
+    pub fn speed_gains(&self) -> Matrix2<f64> {
+        self.speed_gains
+    }
+
+    /// $Q_0 + \operatorname{diag}(A\,(v^2, \omega^2))$, before the time base is applied.
+    fn noise_for_speed(&self, control: &Vector2<f64>) -> Matrix2<f64> {
+        let mut q = self.control_noise;
+        if self.speed_gains != Matrix2::zeros() {
+            let add = self.speed_gains * Vector2::new(control.x * control.x, control.y * control.y);
+            q.m11 += add.x;
+            q.m22 += add.y;
+        }
+        q
+    }
+
+    /// A draw of the control actually applied over a step of `dt` seconds, $u + n$ with
+    /// $n \sim \mathcal N(0, Q(u, \Delta t))$ ([`MotionModel::control_noise_at`]): the
+    /// simulator's counterpart of [`sample_control`](Self::sample_control) for any noise model.
+    pub fn sample_control_over<R: Rng + ?Sized>(
+        &self,
+        control: &Vector2<f64>,
+        dt: f64,
+        rng: &mut R,
+    ) -> Vector2<f64> {
+        control + sample_with_sqrt(&sqrt_psd2(&self.control_noise_at(control, dt)), rng)
     }
 
     /// The same model integrated in `mode`.
@@ -217,12 +329,86 @@ impl MotionModel for Unicycle {
     fn control_noise(&self) -> Matrix2<f64> {
         self.control_noise
     }
+
+    fn control_noise_at(&self, control: &Vector2<f64>, dt: f64) -> Matrix2<f64> {
+        let q = self.noise_for_speed(control);
+        match self.time_base {
+            NoiseTimeBase::PerStep => q,
+            NoiseTimeBase::PerSecond => q / dt,
+        }
+    }
+
+    fn process_noise(&self, pose: &Vector3<f64>, control: &Vector2<f64>, dt: f64) -> Matrix3<f64> {
+        let g = self.jacobian_control(pose, control, dt);
+        match self.time_base {
+            NoiseTimeBase::PerStep => g * self.noise_for_speed(control) * g.transpose(),
+            // G is O(Δt): divide the product, not Q, so a tiny step cannot overflow.
+            NoiseTimeBase::PerSecond => g * self.noise_for_speed(control) * g.transpose() / dt,
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::estimation::test_support::{fd_jacobian, pose_difference};
+
+    #[test]
+    fn per_second_noise_does_not_depend_on_the_step() {
+        let m = Unicycle::per_second(Matrix2::new(4e-4, 0.0, 0.0, 1e-3))
+            .unwrap()
+            .with_speed_noise(Matrix2::new(0.01, 0.002, 0.003, 0.05))
+            .unwrap();
+        let (v, w) = (0.4, 0.3);
+        let u = Vector2::new(v, w);
+        let q = m.control_noise_at(&u, 0.5);
+        let expect = Matrix2::new(
+            (4e-4 + 0.01 * v * v + 0.002 * w * w) / 0.5,
+            0.0,
+            0.0,
+            (1e-3 + 0.003 * v * v + 0.05 * w * w) / 0.5,
+        );
+        assert!((q - expect).amax() < 1e-15);
+        // Linear covariance propagation over 1 s in 1, 10 and 100 steps: equal to first order,
+        // and converging as the step shrinks (the pose noise is a Riemann sum).
+        let cov_after = |steps: usize| {
+            let dt = 1.0 / steps as f64;
+            let mut x = Vector3::new(0.0, 0.0, 0.2);
+            let mut p = Matrix3::zeros();
+            for _ in 0..steps {
+                let f = m.jacobian_state(&x, &u, dt);
+                p = f * p * f.transpose() + m.process_noise(&x, &u, dt);
+                x = m.propagate(&x, &u, dt);
+            }
+            p
+        };
+        let (p1, p10, p100) = (cov_after(1), cov_after(10), cov_after(100));
+        assert!(
+            (p10[(2, 2)] - p1[(2, 2)]).abs() < 1e-15,
+            "heading variance is exact"
+        );
+        assert!((p100 - p10).amax() < 0.1 * p10.amax());
+        assert!((p100 - p10).amax() < 0.2 * (p10 - p1).amax());
+        // Per step: ten steps give ten times the heading variance of one.
+        let s = Unicycle::new(Matrix2::new(4e-4, 0.0, 0.0, 1e-3)).unwrap();
+        let h = |steps: usize| -> f64 {
+            let dt = 1.0 / steps as f64;
+            (0..steps)
+                .map(|_| s.process_noise(&Vector3::zeros(), &u, dt)[(2, 2)])
+                .sum()
+        };
+        assert!((h(1) / h(10) - 10.0).abs() < 1e-9);
+        // At rest only the base noise is left; a tiny step does not overflow.
+        let rest = m.process_noise(&Vector3::zeros(), &Vector2::zeros(), 1e-300);
+        assert!(rest.iter().all(|v| v.is_finite()));
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(3);
+        let n = 20_000;
+        let var = (0..n)
+            .map(|_| (m.sample_control_over(&u, 0.5, &mut rng).y - w).powi(2))
+            .sum::<f64>()
+            / f64::from(n);
+        assert!((var / expect.m22 - 1.0).abs() < 0.05, "{var}");
+    }
 
     fn model(mode: UnicycleMode) -> Unicycle {
         Unicycle::new(Matrix2::new(0.04, 0.001, 0.001, 0.01))
@@ -308,6 +494,11 @@ mod tests {
         let q = m.process_noise(&Vector3::zeros(), &Vector2::new(2.0, 1.0), 0.5);
         assert!((q - g * m.control_noise() * g.transpose()).amax() < 1e-15);
         assert!(Unicycle::new(Matrix2::new(1.0, 0.0, 0.0, -1.0)).is_err());
+        assert!(
+            m.clone()
+                .with_speed_noise(Matrix2::new(0.1, -1.0, 0.0, 0.0))
+                .is_err()
+        );
         assert!(Unicycle::new(Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_err());
     }
 }

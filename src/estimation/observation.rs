@@ -78,8 +78,19 @@ pub trait ObservationModel {
     /// $H_l = \partial h / \partial l$.
     fn jacobian_landmark(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2<f64>;
 
-    /// $R$, the measurement noise covariance.
+    /// $R$, the measurement noise covariance (the nominal one; see
+    /// [`noise_at`](Self::noise_at)).
     fn noise(&self) -> Matrix2<f64>;
+
+    /// The noise covariance $R(\hat z)$ of a measurement whose noise-free value is `predicted`:
+    /// what the filter puts in $S = HPH^\top + R(\hat z)$ (and, with the measured value, in a new
+    /// landmark's covariance). The default is the constant [`noise`](Self::noise); models whose
+    /// noise grows with range override it. Evaluated at the prediction, not the measurement, so
+    /// that a long reading does not down-weight itself.
+    fn noise_at(&self, predicted: &Vector2<f64>) -> Matrix2<f64> {
+        let _ = predicted;
+        self.noise()
+    }
 
     /// The landmark position that `pose` and measurement `z` imply, $l = g(x, z)$.
     fn landmark_from(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Point2<f64>;
@@ -127,6 +138,18 @@ pub trait ObservationModel {
 /// H_x = \begin{pmatrix} -H_l & \begin{matrix} 0 \\ -1 \end{matrix} \end{pmatrix},$$
 /// and the inverse, with $\alpha = \theta + \varphi$,
 /// $g(x, z) = (x + r\cos\alpha,\ y + r\sin\alpha)$.
+///
+/// Two refinements for real sensors, both off by default:
+/// - a **mounting offset** ([`with_mount`](Self::with_mount)): the sensor sits at $d$ in the body
+///   frame and looks along $\theta + \psi$, so ranges and bearings are taken from
+///   $s = (x, y) + R(\theta)\,d$ with $\Delta = l - s$ and
+///   $\varphi = \operatorname{atan2}(\Delta_y, \Delta_x) - \theta - \psi$; the heading column of
+///   $H_x$ gains $H_l\,\partial\Delta/\partial\theta$ and the inverse starts from $s$;
+/// - **range-proportional noise** ([`with_range_proportional_noise`](Self::with_range_proportional_noise)):
+///   $R(\hat z) = R_0 + \operatorname{diag}(k^2 \hat r^2, 0)$, i.e.
+///   $\sigma_r^2(\hat r) = \sigma_{r,0}^2 + (k\hat r)^2$, for cameras whose range comes from the
+///   apparent size of a target.
+///
 /// The Jacobians are undefined at $q = 0$ (landmark at the robot): there they are not finite,
 /// and [`EkfSlam::update`](super::EkfSlam::update) reports the observation as singular.
 ///
@@ -149,6 +172,12 @@ pub struct RangeBearing {
     noise_sqrt: Matrix2<f64>,
     max_range: f64,
     field_of_view: f64,
+    /// Sensor position in the body frame, metres.
+    mount: Vector2<f64>,
+    /// Sensor yaw relative to the heading, radians.
+    mount_yaw: f64,
+    /// $k$ in $\sigma_r^2 = \sigma_{r,0}^2 + (k r)^2$.
+    range_slope: f64,
 }
 
 impl RangeBearing {
@@ -179,7 +208,92 @@ impl RangeBearing {
             noise_sqrt: sqrt_psd2(&noise),
             max_range,
             field_of_view,
+            mount: Vector2::zeros(),
+            mount_yaw: 0.0,
+            range_slope: 0.0,
         })
+    }
+
+    /// The same sensor mounted at `offset` (body frame, metres: forward, left) and turned by
+    /// `yaw` (radians) from the heading.
+    ///
+    /// ```
+    /// use coverage_control::estimation::{ObservationModel, RangeBearing};
+    /// use nalgebra::{Matrix2, Point2, Vector2, Vector3};
+    ///
+    /// // A camera 10 cm ahead of the centre sees a landmark 1 m ahead of the centre at 0.9 m.
+    /// let camera = RangeBearing::new(Matrix2::from_diagonal_element(1e-4), 5.0, 1.0)?
+    ///     .with_mount(Vector2::new(0.1, 0.0), 0.0)?;
+    /// let z = camera.observe(&Vector3::zeros(), &Point2::new(1.0, 0.0));
+    /// assert!((z.x - 0.9).abs() < 1e-12 && z.y.abs() < 1e-12);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite offset or yaw.
+    pub fn with_mount(mut self, offset: Vector2<f64>, yaw: f64) -> Result<Self> {
+        ensure_finite("sensor mount x", offset.x)?;
+        ensure_finite("sensor mount y", offset.y)?;
+        ensure_finite("sensor mount yaw", yaw)?;
+        self.mount = offset;
+        self.mount_yaw = wrap_angle(yaw);
+        Ok(self)
+    }
+
+    /// The same sensor with range noise that grows with range:
+    /// $\sigma_r^2(r) = R_{0,rr} + (k r)^2$ for `slope` $k \ge 0$ (dimensionless).
+    ///
+    /// ```
+    /// use coverage_control::estimation::{ObservationModel, RangeBearing};
+    /// use nalgebra::{Matrix2, Vector2};
+    ///
+    /// let camera = RangeBearing::new(Matrix2::from_diagonal(&Vector2::new(0.02f64.powi(2), 1e-4)), 8.0, 1.0)?
+    ///     .with_range_proportional_noise(0.03)?;
+    /// let r6 = camera.noise_at(&Vector2::new(6.0, 0.0));
+    /// assert!((r6.m11 - (0.02f64.powi(2) + 0.18f64.powi(2))).abs() < 1e-15);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Negative`] or [`Error::NonFinite`] for a bad slope.
+    pub fn with_range_proportional_noise(mut self, slope: f64) -> Result<Self> {
+        ensure_finite("range noise slope", slope)?;
+        if slope < 0.0 {
+            return Err(Error::Negative {
+                what: "range noise slope".into(),
+                value: slope,
+            });
+        }
+        self.range_slope = slope;
+        Ok(self)
+    }
+
+    /// The sensor's mounting offset (body frame) and yaw.
+    pub fn mount(&self) -> (Vector2<f64>, f64) {
+        (self.mount, self.mount_yaw)
+    }
+
+    /// $k$ of the range-proportional noise (0 when off).
+    pub fn range_noise_slope(&self) -> f64 {
+        self.range_slope
+    }
+
+    /// The sensor's position for a robot pose, $s = (x, y) + R(\theta)\,d$, and
+    /// $\partial s/\partial\theta$.
+    fn sensor_position(&self, pose: &Vector3<f64>) -> (Point2<f64>, Vector2<f64>) {
+        if self.mount == Vector2::zeros() {
+            return (Point2::new(pose.x, pose.y), Vector2::zeros());
+        }
+        let (sin, cos) = pose.z.sin_cos();
+        let d = self.mount;
+        let ds = Vector2::new(-d.x * sin - d.y * cos, d.x * cos - d.y * sin);
+        (
+            Point2::new(
+                pose.x + d.x * cos - d.y * sin,
+                pose.y + d.x * sin + d.y * cos,
+            ),
+            ds,
+        )
     }
 
     /// The maximum range, metres.
@@ -206,26 +320,40 @@ impl RangeBearing {
         landmark: &Point2<f64>,
         rng: &mut R,
     ) -> Vector2<f64> {
-        let z = self.observe(pose, landmark) + sample_with_sqrt(&self.noise_sqrt, rng);
+        let clean = self.observe(pose, landmark);
+        let noise = if self.range_slope == 0.0 {
+            sample_with_sqrt(&self.noise_sqrt, rng)
+        } else {
+            sample_with_sqrt(&sqrt_psd2(&self.noise_at(&clean)), rng)
+        };
+        let z = clean + noise;
         Vector2::new(z.x.max(0.0), wrap_angle(z.y))
     }
 }
 
 impl ObservationModel for RangeBearing {
     fn observe(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Vector2<f64> {
-        let dx = landmark.x - pose.x;
-        let dy = landmark.y - pose.y;
-        Vector2::new(dx.hypot(dy), wrap_angle(dy.atan2(dx) - pose.z))
+        let (s, _) = self.sensor_position(pose);
+        let dx = landmark.x - s.x;
+        let dy = landmark.y - s.y;
+        Vector2::new(
+            dx.hypot(dy),
+            wrap_angle(dy.atan2(dx) - pose.z - self.mount_yaw),
+        )
     }
 
     fn jacobian_pose(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2x3<f64> {
         let hl = self.jacobian_landmark(pose, landmark);
-        Matrix2x3::new(-hl.m11, -hl.m12, 0.0, -hl.m21, -hl.m22, -1.0)
+        let (_, ds) = self.sensor_position(pose);
+        // Δ = l − s(θ): ∂Δ/∂θ = −∂s/∂θ.
+        let turn = hl * -ds;
+        Matrix2x3::new(-hl.m11, -hl.m12, turn.x, -hl.m21, -hl.m22, turn.y - 1.0)
     }
 
     fn jacobian_landmark(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2<f64> {
-        let dx = landmark.x - pose.x;
-        let dy = landmark.y - pose.y;
+        let (s, _) = self.sensor_position(pose);
+        let dx = landmark.x - s.x;
+        let dy = landmark.y - s.y;
         let q = dx * dx + dy * dy;
         let r = q.sqrt();
         Matrix2::new(dx / r, dy / r, -dy / q, dx / q)
@@ -235,18 +363,28 @@ impl ObservationModel for RangeBearing {
         self.noise
     }
 
+    fn noise_at(&self, predicted: &Vector2<f64>) -> Matrix2<f64> {
+        let mut r = self.noise;
+        if self.range_slope > 0.0 {
+            r.m11 += (self.range_slope * predicted.x).powi(2);
+        }
+        r
+    }
+
     fn landmark_from(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Point2<f64> {
-        let (sin, cos) = (pose.z + z.y).sin_cos();
-        Point2::new(pose.x + z.x * cos, pose.y + z.x * sin)
+        let (s, _) = self.sensor_position(pose);
+        let (sin, cos) = (pose.z + self.mount_yaw + z.y).sin_cos();
+        Point2::new(s.x + z.x * cos, s.y + z.x * sin)
     }
 
     fn inverse_jacobian_pose(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2x3<f64> {
-        let (sin, cos) = (pose.z + z.y).sin_cos();
-        Matrix2x3::new(1.0, 0.0, -z.x * sin, 0.0, 1.0, z.x * cos)
+        let (_, ds) = self.sensor_position(pose);
+        let (sin, cos) = (pose.z + self.mount_yaw + z.y).sin_cos();
+        Matrix2x3::new(1.0, 0.0, ds.x - z.x * sin, 0.0, 1.0, ds.y + z.x * cos)
     }
 
     fn inverse_jacobian_measurement(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2<f64> {
-        let (sin, cos) = (pose.z + z.y).sin_cos();
+        let (sin, cos) = (pose.z + self.mount_yaw + z.y).sin_cos();
         Matrix2::new(cos, -z.x * sin, sin, z.x * cos)
     }
 
@@ -287,6 +425,18 @@ mod tests {
         RangeBearing::new(Matrix2::new(0.01, 0.0, 0.0, 0.001), 10.0, 2.0).unwrap()
     }
 
+    /// The plain sensor and one mounted off-centre and turned, with range-proportional noise.
+    fn sensors() -> [RangeBearing; 2] {
+        [
+            sensor(),
+            sensor()
+                .with_mount(V2::new(0.12, -0.05), 0.2)
+                .unwrap()
+                .with_range_proportional_noise(0.03)
+                .unwrap(),
+        ]
+    }
+
     const CASES: [([f64; 3], [f64; 2]); 4] = [
         ([0.0, 0.0, 0.0], [3.0, 1.0]),
         ([1.0, -2.0, 2.5], [-1.5, 0.7]),
@@ -296,8 +446,10 @@ mod tests {
 
     #[test]
     fn observation_jacobians_match_central_differences() {
-        let s = sensor();
-        for (p, l) in CASES {
+        for (s, (p, l)) in sensors()
+            .into_iter()
+            .flat_map(|s| CASES.map(|c| (s.clone(), c)))
+        {
             let pose = Vector3::from(p);
             let lm = V2::from(l);
             let hx = s.jacobian_pose(&pose, &Point2::from(lm));
@@ -319,8 +471,10 @@ mod tests {
 
     #[test]
     fn inverse_is_an_inverse_and_its_jacobians_match() {
-        let s = sensor();
-        for (p, l) in CASES {
+        for (s, (p, l)) in sensors()
+            .into_iter()
+            .flat_map(|s| CASES.map(|c| (s.clone(), c)))
+        {
             let pose = Vector3::from(p);
             let lm = Point2::from(l);
             let z = s.observe(&pose, &lm);
@@ -332,6 +486,36 @@ mod tests {
             let fd = fd_jacobian::<2, 2>(&z, |m| s.landmark_from(&pose, m).coords, |a, b| a - b);
             assert!((jz - fd).amax() < 1e-8, "{jz}{fd}");
         }
+    }
+
+    #[test]
+    fn mount_moves_the_sensor_and_noise_grows_with_range() {
+        let s = sensor().with_mount(V2::new(0.1, 0.2), 0.3).unwrap();
+        let pose = Vector3::new(1.0, 2.0, 0.5);
+        let (sin, cos) = 0.5f64.sin_cos();
+        let at = Point2::new(1.0 + 0.1 * cos - 0.2 * sin, 2.0 + 0.1 * sin + 0.2 * cos);
+        // A landmark 2 m along the sensor's own axis.
+        let (ys, yc) = 0.8f64.sin_cos();
+        let lm = Point2::new(at.x + 2.0 * yc, at.y + 2.0 * ys);
+        let z = s.observe(&pose, &lm);
+        assert!((z - V2::new(2.0, 0.0)).norm() < 1e-12, "{z}");
+        assert_eq!(s.mount(), (V2::new(0.1, 0.2), 0.3));
+        assert!(sensor().with_mount(V2::new(f64::NAN, 0.0), 0.0).is_err());
+        let k = sensor().with_range_proportional_noise(0.05).unwrap();
+        assert_eq!(k.noise_at(&V2::new(0.0, 0.0)), sensor().noise());
+        assert!((k.noise_at(&V2::new(4.0, 0.1)).m11 - (0.01 + 0.04)).abs() < 1e-15);
+        assert_eq!(k.noise_at(&V2::new(4.0, 0.1)).m22, 0.001);
+        assert!(sensor().with_range_proportional_noise(-0.1).is_err());
+        // Samples follow the noise of their own range.
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(5);
+        let far = Point2::new(8.0, 0.0);
+        let n = 20_000;
+        let var = (0..n)
+            .map(|_| (k.sample(&Vector3::zeros(), &far, &mut rng).x - 8.0).powi(2))
+            .sum::<f64>()
+            / f64::from(n);
+        let expect = 0.01 + (0.05f64 * 8.0).powi(2);
+        assert!((var / expect - 1.0).abs() < 0.05, "{var} vs {expect}");
     }
 
     #[test]

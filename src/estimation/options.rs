@@ -26,8 +26,35 @@ pub struct SlamOptions {
     /// for a map given in advance.
     pub create_landmarks: bool,
     /// Whether the validation gate also applies to measurements with known ids (outlier
-    /// rejection). Default `false`: a known id is trusted.
+    /// rejection, one observation at a time: the rest of the batch is still fused). Default
+    /// `false`: a known id is trusted.
     pub gate_known_ids: bool,
+    /// Where the update linearises the sensor. Default [`Linearization::Current`].
+    pub linearization: Linearization,
+    /// The oldest a measurement may be, relative to the filter's clock, and still be fused by
+    /// [`EkfSlam::update_at`](super::EkfSlam::update_at), in seconds. Default 0.5.
+    pub max_measurement_lag: f64,
+}
+
+/// The point at which [`EkfSlam`](super::EkfSlam) evaluates its Jacobians.
+///
+/// A standard EKF re-linearises at each new estimate. In SLAM that makes the linearised
+/// system observable in directions the real one is not (the global heading and position): the
+/// filter gains information it cannot have, its heading variance collapses and it becomes
+/// overconfident (Huang, Mourikis and Roumeliotis, "Analysis and improvement of the
+/// consistency of extended Kalman filter based SLAM", ICRA 2008).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Linearization {
+    /// Jacobians at the current estimate (the textbook EKF).
+    #[default]
+    Current,
+    /// First-estimates Jacobians (FEJ-EKF): a landmark's measurement Jacobians use the
+    /// landmark's first estimate (from its creation or insertion) and the robot's pose as last
+    /// predicted, $\hat x_{k|k-1}$; the propagation Jacobian uses the predicted displacement,
+    /// $F = I + \begin{pmatrix}0 & 0 & -(\hat y_{k+1|k} - \hat y_{k|k-1})\\ 0 & 0 & \hat x_{k+1|k} - \hat x_{k|k-1}\\ 0 & 0 & 0\end{pmatrix}$.
+    /// The innovation itself is still taken at the current estimate. With these choices the
+    /// linearised SLAM system keeps the three unobservable directions of the real one.
+    FirstEstimates,
 }
 
 impl Default for SlamOptions {
@@ -38,6 +65,8 @@ impl Default for SlamOptions {
             new_landmark_probability: 0.9999,
             create_landmarks: true,
             gate_known_ids: false,
+            linearization: Linearization::Current,
+            max_measurement_lag: 0.5,
         }
     }
 }
@@ -56,6 +85,15 @@ impl SlamOptions {
     pub(crate) fn thresholds(&self) -> Result<(f64, f64)> {
         let gate = chi_squared_2_quantile(self.gate_probability)?;
         let new = chi_squared_2_quantile(self.new_landmark_probability)?;
+        if self.max_measurement_lag.is_nan() || self.max_measurement_lag < 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "max_measurement_lag".into(),
+                reason: format!(
+                    "must be a non-negative number, got {}",
+                    self.max_measurement_lag
+                ),
+            });
+        }
         if self.new_landmark_probability < self.gate_probability {
             return Err(Error::InvalidParameter {
                 name: "new_landmark_probability".into(),

@@ -91,7 +91,7 @@ pub struct RobotReport {
     pub expected_cost: f64,
     /// How many of this step's observations the filter fused.
     pub fused: usize,
-    /// How many observations association rejected (gated out).
+    /// How many observations were not used: gated out, ignored by id or rejected.
     pub gated_out: usize,
 }
 

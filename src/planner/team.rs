@@ -184,17 +184,13 @@ fn run_filter(
     slam.predict(&r.odometry, dt)?;
     let (mut fused, mut gated_out) = (0, 0);
     if use_landmarks && !r.observations.is_empty() {
-        match slam.update(&r.observations) {
-            Ok(report) => {
-                for a in &report.associations {
-                    match a {
-                        Association::GatedOut { .. } => gated_out += 1,
-                        _ => fused += 1,
-                    }
-                }
+        let report = slam.update(&r.observations)?;
+        for a in &report.associations {
+            match a {
+                Association::Fused { .. } | Association::Created { .. } => fused += 1,
+                // Gated out, ignored or rejected: not used.
+                _ => gated_out += 1,
             }
-            Err(Error::SingularInnovation { .. }) => gated_out = r.observations.len(),
-            Err(e) => return Err(e),
         }
     }
     Ok(Estimate {

@@ -1,6 +1,7 @@
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Point2, Vector2, Vector3};
 
 use super::*;
+use crate::estimation::{Advance, Linearization, MotionModel, Rejection};
 use crate::estimation::{RangeBearing, Unicycle};
 
 fn motion() -> Unicycle {
@@ -301,23 +302,32 @@ fn bad_input_leaves_the_filter_unchanged() {
     }
     let good = Observation::new(2.0, 0.3, 0);
     let new = Observation::new(2.0, 0.3, 99);
-    for (batch, what) in [
-        (
-            vec![good, new, Observation::new(f64::NAN, 0.0, 1)],
-            "NaN range",
-        ),
-        (
-            vec![good, Observation::new(1.0, f64::INFINITY, 1)],
-            "infinite bearing",
-        ),
-        (vec![new, Observation::new(-1.0, 0.0, 1)], "negative range"),
-        (vec![good, Observation::anonymous(1.0, 0.0)], "missing id"),
+    // A bad observation is rejected on its own: the filter ends exactly where the batch
+    // without it takes it.
+    let nan = Observation::new(f64::NAN, 0.0, 1);
+    let inf = Observation::new(1.0, f64::INFINITY, 1);
+    let negative = Observation::new(-1.0, 0.0, 1);
+    let anonymous = Observation::anonymous(1.0, 0.0);
+    for (batch, bad_at, reason) in [
+        (vec![good, new, nan], 2, Rejection::InvalidMeasurement),
+        (vec![good, inf], 1, Rejection::InvalidMeasurement),
+        (vec![negative, new], 0, Rejection::InvalidMeasurement),
+        (vec![good, anonymous], 1, Rejection::MissingId),
     ] {
-        assert!(slam.update(&batch).is_err(), "{what}");
-        assert_unchanged(&slam, &before, count);
-        assert_eq!(slam.landmark_index(99), None);
+        let mut with = slam.clone();
+        let report = with.update(&batch).unwrap();
+        assert_eq!(report.rejected(), vec![(bad_at, reason)]);
+        let mut without = slam.clone();
+        let rest: Vec<_> = (0..batch.len())
+            .filter(|&i| i != bad_at)
+            .map(|i| batch[i])
+            .collect();
+        without.update(&rest).unwrap();
+        assert_eq!(dense(&with), dense(&without), "{reason:?}");
+        assert_eq!(with.landmark_count(), without.landmark_count());
     }
-    // A map given in advance: unknown ids are errors.
+    assert_unchanged(&slam, &before, count);
+    // A map given in advance: unknown ids are rejected, the rest is fused.
     let mut fixed = EkfSlam::new(
         Vector3::zeros(),
         Matrix3::from_diagonal_element(0.01),
@@ -338,29 +348,35 @@ fn bad_input_leaves_the_filter_unchanged() {
             )
             .unwrap();
     }
-    // Known landmarks are fused.
-    assert_eq!(fixed.update(&[good]).unwrap().fused(), vec![0]);
+    let mut alone = fixed.clone();
+    let report = fixed.update(&[new, good]).unwrap();
+    assert_eq!(report.rejected(), vec![(0, Rejection::UnknownLandmark)]);
+    assert_eq!(report.fused(), vec![1]);
+    assert_eq!(alone.update(&[good]).unwrap().fused(), vec![0]);
+    assert_eq!(dense(&fixed), dense(&alone));
+    assert_eq!(fixed.landmark_count(), count);
+    // Ignored ids are reported and change nothing.
+    fixed.ignore_ids([3, 99]);
+    assert!(fixed.is_ignored(3) && !fixed.is_ignored(0));
     let before_fixed = dense(&fixed);
-    let e = fixed.update(&[good, new]).unwrap_err();
-    assert_eq!(e, Error::UnknownLandmark { index: 1, id: 99 });
-    assert_unchanged(&fixed, &before_fixed, count);
-    // A landmark sitting on the robot makes the innovation singular; the created landmark
-    // of the batch is rolled back.
+    let report = fixed.update(&[Observation::new(2.0, 0.1, 3), new]).unwrap();
+    assert_eq!(report.ignored(), vec![0, 1]);
+    assert_eq!(report.used(), 0);
+    assert_eq!(dense(&fixed), before_fixed);
+    // A landmark sitting on the robot makes its innovation singular: only it is rejected.
     let pose = slam.pose();
     let idx = slam
         .insert_landmark(Some(50), Point2::new(pose.x, pose.y), Matrix2::zeros())
         .unwrap();
-    let before = dense(&slam);
-    let count = slam.landmark_count();
-    let e = slam
-        .update(&[new, Observation::new(1.0, 0.0, 50)])
-        .unwrap_err();
-    assert_eq!(e, Error::SingularInnovation { index: 1 });
-    assert_unchanged(&slam, &before, count);
-    assert_eq!(slam.landmark_index(99), None);
+    let mut alone = slam.clone();
+    let report = slam.update(&[new, Observation::new(1.0, 0.0, 50)]).unwrap();
+    assert_eq!(report.rejected(), vec![(1, Rejection::SingularInnovation)]);
+    assert_eq!(report.created(), vec![0]);
+    alone.update(&[new]).unwrap();
+    assert_eq!(dense(&slam), dense(&alone));
     assert_eq!(slam.landmark_index(50), Some(idx));
-    // The filter still works afterwards, and the rolled-back id can be created again.
-    assert_eq!(slam.update(&[good, new]).unwrap().created(), vec![1]);
+    // The filter still works afterwards.
+    assert_eq!(slam.update(&[good, new]).unwrap().fused(), vec![0, 1]);
     // Bad constructor and insert arguments.
     assert!(
         slam.insert_landmark(Some(0), Point2::new(1.0, 1.0), Matrix2::identity())
@@ -431,53 +447,85 @@ fn accessors_agree_with_the_state() {
     assert!(slam.pose_nees(&slam.pose()).unwrap() == 0.0);
 }
 
-/// A range-bearing sensor whose Jacobians are not finite for landmarks beyond x = 1000, to
-/// make an innovation fail after earlier observations of a batch were fused.
-struct Flaky(RangeBearing);
+/// Where a sensor's pose Jacobians were evaluated: (pose, landmark) per call.
+type Calls = std::rc::Rc<std::cell::RefCell<Vec<(Vector3<f64>, Point2<f64>)>>>;
 
-impl ObservationModel for Flaky {
+/// A range-bearing sensor for probing the filter: it records where its pose Jacobian is
+/// evaluated, and (when `flaky`) makes it non-finite for landmarks beyond x = 1000, so that an
+/// innovation fails after earlier observations of a batch were fused.
+#[derive(Clone)]
+struct Probe {
+    inner: RangeBearing,
+    flaky: bool,
+    calls: Calls,
+}
+
+impl Probe {
+    fn flaky() -> Self {
+        Self {
+            inner: sensor(),
+            flaky: true,
+            calls: Calls::default(),
+        }
+    }
+
+    fn recording(calls: &Calls) -> Self {
+        Self {
+            inner: sensor(),
+            flaky: false,
+            calls: calls.clone(),
+        }
+    }
+}
+
+impl ObservationModel for Probe {
     fn observe(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Vector2<f64> {
-        self.0.observe(pose, landmark)
+        self.inner.observe(pose, landmark)
     }
     fn jacobian_pose(
         &self,
         pose: &Vector3<f64>,
         landmark: &Point2<f64>,
     ) -> nalgebra::Matrix2x3<f64> {
-        let h = self.0.jacobian_pose(pose, landmark);
-        if landmark.x > 1000.0 { h * f64::NAN } else { h }
+        self.calls.borrow_mut().push((*pose, *landmark));
+        let h = self.inner.jacobian_pose(pose, landmark);
+        if self.flaky && landmark.x > 1000.0 {
+            h * f64::NAN
+        } else {
+            h
+        }
     }
     fn jacobian_landmark(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2<f64> {
-        self.0.jacobian_landmark(pose, landmark)
+        self.inner.jacobian_landmark(pose, landmark)
     }
     fn noise(&self) -> Matrix2<f64> {
-        self.0.noise()
+        self.inner.noise()
     }
     fn landmark_from(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Point2<f64> {
-        self.0.landmark_from(pose, z)
+        self.inner.landmark_from(pose, z)
     }
     fn inverse_jacobian_pose(
         &self,
         pose: &Vector3<f64>,
         z: &Vector2<f64>,
     ) -> nalgebra::Matrix2x3<f64> {
-        self.0.inverse_jacobian_pose(pose, z)
+        self.inner.inverse_jacobian_pose(pose, z)
     }
     fn inverse_jacobian_measurement(&self, pose: &Vector3<f64>, z: &Vector2<f64>) -> Matrix2<f64> {
-        self.0.inverse_jacobian_measurement(pose, z)
+        self.inner.inverse_jacobian_measurement(pose, z)
     }
     fn residual(&self, z: &Vector2<f64>, predicted: &Vector2<f64>) -> Vector2<f64> {
-        self.0.residual(z, predicted)
+        self.inner.residual(z, predicted)
     }
 }
 
 #[test]
-fn failure_late_in_a_batch_rolls_back_fused_updates() {
+fn a_singular_observation_late_in_a_batch_costs_only_itself() {
     let mut slam = EkfSlam::new(
         Vector3::new(0.0, 0.0, 0.1),
         Matrix3::from_diagonal_element(0.01),
         motion(),
-        Flaky(sensor()),
+        Probe::flaky(),
         SlamOptions::default(),
     )
     .unwrap();
@@ -495,29 +543,241 @@ fn failure_late_in_a_batch_rolls_back_fused_updates() {
     .unwrap();
     slam.predict(&Vector2::new(1.0, 0.1), 0.1).unwrap();
     let before = (slam.state().into_owned(), slam.covariance().into_owned());
-    let e = slam
+    let mut without = slam.clone();
+    let report = slam
         .update(&[
             Observation::new(3.2, 0.2, 0),
             Observation::new(2.0, -0.5, 7),
             Observation::new(3.0, 0.3, 0),
             Observation::new(1990.0, 0.0, 1),
         ])
-        .unwrap_err();
-    assert_eq!(e, Error::SingularInnovation { index: 3 });
-    assert_eq!(
-        (slam.state().into_owned(), slam.covariance().into_owned()),
-        before
-    );
-    assert_eq!(slam.landmark_count(), 2);
-    assert_eq!(slam.landmark_index(7), None);
-    // Without the bad observation the same batch goes through and moves the state.
-    let r = slam
+        .unwrap();
+    assert_eq!(report.rejected(), vec![(3, Rejection::SingularInnovation)]);
+    assert_eq!(report.fused(), vec![0, 2]);
+    assert_eq!(report.created(), vec![1]);
+    without
         .update(&[
             Observation::new(3.2, 0.2, 0),
             Observation::new(2.0, -0.5, 7),
+            Observation::new(3.0, 0.3, 0),
         ])
         .unwrap();
-    assert_eq!(r.fused(), vec![0]);
-    assert_eq!(r.created(), vec![1]);
+    assert_eq!(
+        (slam.state().into_owned(), slam.covariance().into_owned()),
+        (
+            without.state().into_owned(),
+            without.covariance().into_owned()
+        )
+    );
+    assert_eq!(slam.landmark_index(7), Some(2));
     assert_ne!(slam.state().rows(0, 3), before.0.rows(0, 3));
+}
+
+#[test]
+fn stamped_calls_hold_the_control_between_stamps() {
+    let opts = SlamOptions::default();
+    let mut stamped = populated(opts);
+    let mut plain = stamped.clone();
+    assert_eq!(stamped.time(), None);
+    assert_eq!(
+        stamped.set_control(10.0, Vector2::new(0.4, 0.1)).unwrap(),
+        Advance::Started
+    );
+    assert_eq!(dense(&stamped), dense(&plain));
+    // A repeated stamp: the last control wins, nothing moves.
+    assert_eq!(
+        stamped.set_control(10.0, Vector2::new(0.5, 0.2)).unwrap(),
+        Advance::Repeated
+    );
+    assert_eq!(stamped.held_control(), Vector2::new(0.5, 0.2));
+    assert_eq!(
+        stamped.set_control(10.25, Vector2::new(0.3, -0.1)).unwrap(),
+        Advance::Predicted { dt: 0.25 }
+    );
+    plain.predict(&Vector2::new(0.5, 0.2), 0.25).unwrap();
+    assert_eq!(dense(&stamped), dense(&plain));
+    // A measurement batch at a later stamp predicts with the held control first.
+    let obs = [Observation::new(2.8, 0.1, 0), Observation::new(4.3, 1.5, 1)];
+    let report = stamped.update_at(10.5, &obs).unwrap();
+    assert_eq!(report.advance, Some(Advance::Predicted { dt: 0.25 }));
+    plain.predict(&Vector2::new(0.3, -0.1), 0.25).unwrap();
+    let plain_report = plain.update(&obs).unwrap();
+    assert_eq!(report.associations, plain_report.associations);
+    assert_eq!(dense(&stamped), dense(&plain));
+    assert_eq!(stamped.time(), Some(10.5));
+    // Bad stamps and controls change nothing, clock included.
+    let before = dense(&stamped);
+    assert!(stamped.predict_to(f64::NAN).is_err());
+    assert!(
+        stamped
+            .set_control(11.0, Vector2::new(f64::NAN, 0.0))
+            .is_err()
+    );
+    assert!(stamped.update_at(f64::INFINITY, &obs).is_err());
+    assert_eq!(dense(&stamped), before);
+    assert_eq!(stamped.time(), Some(10.5));
+    assert_eq!(stamped.held_control(), Vector2::new(0.3, -0.1));
+}
+
+#[test]
+fn late_measurements_are_fused_with_the_lag_or_rejected() {
+    let mut slam = populated(SlamOptions::default());
+    slam.set_control(0.0, Vector2::new(0.8, 0.3)).unwrap();
+    slam.predict_to(1.0).unwrap();
+    let obs = [Observation::new(2.8, 0.1, 0)];
+    let mut on_time = slam.clone();
+    let r = on_time.update_at(1.0, &obs).unwrap();
+    assert_eq!(r.advance, Some(Advance::Repeated));
+    let mut late = slam.clone();
+    let r = late.update_at(0.8, &obs).unwrap();
+    assert_eq!(
+        r.advance,
+        Some(Advance::Late {
+            lag: 0.19999999999999996
+        })
+    );
+    assert_eq!(r.fused(), vec![0]);
+    // The lag's uncertainty makes the late measurement count for less.
+    let gained = |s: &EkfSlam| slam.pose_covariance().trace() - s.pose_covariance().trace();
+    assert!(gained(&late) > 0.0 && gained(&late) < gained(&on_time));
+    let Association::Fused {
+        distance_squared: d_late,
+        ..
+    } = r.associations[0]
+    else {
+        unreachable!()
+    };
+    let Association::Fused {
+        distance_squared: d_on_time,
+        ..
+    } = on_time.update_at(1.0, &obs).unwrap().associations[0]
+    else {
+        unreachable!()
+    };
+    assert!(d_late.is_finite() && d_on_time.is_finite());
+    // Beyond the limit: rejected, nothing moves, the clock stays.
+    let before = dense(&slam);
+    let r = slam.update_at(0.4, &obs).unwrap();
+    assert_eq!(r.rejected(), vec![(0, Rejection::TooLate)]);
+    assert_eq!(dense(&slam), before);
+    assert_eq!(slam.time(), Some(1.0));
+    assert!(
+        EkfSlam::new(
+            Vector3::zeros(),
+            Matrix3::zeros(),
+            motion(),
+            sensor(),
+            SlamOptions {
+                max_measurement_lag: -1.0,
+                ..SlamOptions::default()
+            }
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn first_estimates_jacobians_use_the_first_landmark_and_the_predicted_pose() {
+    let calls = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let options = SlamOptions {
+        linearization: Linearization::FirstEstimates,
+        ..SlamOptions::default()
+    };
+    let p0 = Matrix3::from_diagonal(&Vector3::new(0.01, 0.01, 0.002));
+    let mut slam = EkfSlam::new(
+        Vector3::new(0.0, 0.0, 0.1),
+        p0,
+        motion(),
+        Probe::recording(&calls),
+        options,
+    )
+    .unwrap();
+    let u = Vector2::new(1.0, 0.2);
+    slam.predict(&u, 0.1).unwrap();
+    let predicted_1 = slam.pose();
+    // The first sighting creates the landmark at its first estimate.
+    slam.update(&[Observation::new(3.0, 0.2, 4)]).unwrap();
+    let first = slam.landmark(0).unwrap();
+    slam.update(&[Observation::new(3.1, 0.25, 4)]).unwrap();
+    assert_ne!(
+        slam.landmark(0).unwrap(),
+        first,
+        "the update moved the landmark"
+    );
+    assert_ne!(slam.pose(), predicted_1, "and the pose");
+    assert_eq!(calls.borrow().last(), Some(&(predicted_1, first)));
+    // The propagation Jacobian is built from the displacement between predictions.
+    let updated = slam.pose();
+    let prr = slam.pose_covariance();
+    slam.predict(&u, 0.1).unwrap();
+    let predicted_2 = slam.pose();
+    let d = predicted_2 - predicted_1;
+    let f = Matrix3::new(1.0, 0.0, -d.y, 0.0, 1.0, d.x, 0.0, 0.0, 1.0);
+    let expect = f * prr * f.transpose() + motion().process_noise(&updated, &u, 0.1);
+    assert!((slam.pose_covariance() - expect).amax() < 1e-15);
+    slam.update(&[Observation::new(3.0, 0.3, 4)]).unwrap();
+    assert_eq!(calls.borrow().last(), Some(&(predicted_2, first)));
+    // The standard filter linearises at the current estimate instead.
+    calls.borrow_mut().clear();
+    let mut standard = EkfSlam::new(
+        Vector3::new(0.0, 0.0, 0.1),
+        p0,
+        motion(),
+        Probe::recording(&calls),
+        SlamOptions::default(),
+    )
+    .unwrap();
+    standard.update(&[Observation::new(3.0, 0.2, 4)]).unwrap();
+    let created = standard.landmark(0).unwrap();
+    standard.update(&[Observation::new(3.1, 0.25, 4)]).unwrap();
+    let (pose, landmark) = (standard.pose(), standard.landmark(0).unwrap());
+    assert_ne!(landmark, created);
+    standard.update(&[Observation::new(3.0, 0.3, 4)]).unwrap();
+    assert_eq!(calls.borrow().last(), Some(&(pose, landmark)));
+}
+
+#[test]
+fn range_dependent_noise_enters_the_innovation() {
+    let diagonal = RangeBearing::new(Matrix2::new(0.01, 0.0, 0.0, 0.002), 20.0, 6.0).unwrap();
+    let far = diagonal.clone().with_range_proportional_noise(0.1).unwrap();
+    let mut a = EkfSlam::new(
+        Vector3::zeros(),
+        Matrix3::from_diagonal_element(1e-3),
+        motion(),
+        diagonal,
+        SlamOptions::default(),
+    )
+    .unwrap();
+    let mut b = EkfSlam::new(
+        Vector3::zeros(),
+        Matrix3::from_diagonal_element(1e-3),
+        motion(),
+        far,
+        SlamOptions::default(),
+    )
+    .unwrap();
+    for s in [&mut a, &mut b] {
+        s.insert_landmark(Some(0), Point2::new(6.0, 0.0), Matrix2::zeros())
+            .unwrap();
+    }
+    let ra = a.update(&[Observation::new(6.3, 0.0, 0)]).unwrap();
+    let rb = b.update(&[Observation::new(6.3, 0.0, 0)]).unwrap();
+    let d2 = |r: &UpdateReport| match r.associations[0] {
+        Association::Fused {
+            distance_squared, ..
+        } => distance_squared,
+        _ => f64::NAN,
+    };
+    // S_rr = P_xx + R_rr (landmark exact, straight ahead): 1e-3 + 0.01, plus (0.1·6)² with the slope.
+    assert!((d2(&ra) - 0.09 / (1e-3 + 0.01)).abs() < 1e-9, "{}", d2(&ra));
+    assert!(
+        (d2(&rb) - 0.09 / (1e-3 + 0.01 + 0.36)).abs() < 1e-9,
+        "{}",
+        d2(&rb)
+    );
+    assert_eq!(a.innovation_monitor().count(), 1);
+    assert!((a.innovation_monitor().mean_normalised_nis() - d2(&ra) / 2.0).abs() < 1e-12);
+    let r = a.uncertainty_radius(0.99).unwrap();
+    let scale = a.innovation_monitor().disk_scale();
+    assert!((a.calibrated_uncertainty_radius(0.99).unwrap() - r * scale.sqrt()).abs() < 1e-15);
 }
