@@ -14,7 +14,7 @@ def parse(v):
 
 meta = json.loads(
     subprocess.check_output(
-        ["cargo", "metadata", "--format-version", "1", "--locked"], text=True
+        ["cargo", "metadata", "--format-version", "1", "--locked", "--all-features"], text=True
     )
 )
 ours = next(p for p in meta["packages"] if p["id"] in meta["workspace_members"])

@@ -8,13 +8,21 @@
 //! robot sees a few. A short closed-loop warm-up lets the filters take in their landmarks;
 //! the bench then repeats one step with the same observations and zero odometry, so the
 //! state stays that of a running team.
+//!
+//! `agent_step`: one on-board [`Agent`] step with 6 and 20 neighbours.
+//!
+//! `message/encode`, `message/decode` (feature `serde`): one [`DiskMessage`] to and from its
+//! wire bytes.
 
 use std::hint::black_box;
 
-use coverage_control::planner::{Planner, RobotInput, StepInput};
+use coverage_control::planner::{
+    Agent, AgentInput, AgentOptions, DiskMessage, Localization, LocalizationInput, Planner,
+    RobotInput, StepInput,
+};
 use coverage_control::sim::{DensitySpec, Scenario, run};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use nalgebra::Vector2;
+use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 
 const LANDMARKS: usize = 50;
 const WARM_UP_STEPS: usize = 5;
@@ -79,5 +87,103 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// One on-board agent among `neighbours` robots on a ring (and an outer ring beyond 6) in the
+/// paper's region and density: external localisation, so the figure is the planner's own
+/// work (messages, cells, law, command).
+fn agent_among(
+    neighbours: usize,
+) -> (Agent<coverage_control::sim::BoxedDensity>, Vec<DiskMessage>) {
+    let s = Scenario::paper();
+    let centre = Point2::new(5.0, 5.0);
+    let messages = (0..neighbours)
+        .map(|k| {
+            let (ring, slot, count) = if k < 6 {
+                (1.6, k, 6)
+            } else {
+                (3.2, k - 6, neighbours - 6)
+            };
+            let a = std::f64::consts::TAU * slot as f64 / count as f64 + 0.1 * ring;
+            DiskMessage {
+                robot: k as u32 + 1,
+                sequence: 1,
+                stamp: 0.95,
+                center: centre + Vector2::new(a.cos(), a.sin()) * ring,
+                radius: 0.2,
+                confidence: 0.99,
+                position_covariance: Matrix2::identity() * (0.04 / 9.21),
+                max_speed: 0.5,
+            }
+        })
+        .collect();
+    let agent = Agent::new(
+        0,
+        s.region().expect("region"),
+        s.density().expect("density"),
+        Localization::External {
+            pose: Vector3::new(centre.x, centre.y, 0.3),
+            covariance: Matrix3::identity() * (0.04 / 9.21),
+        },
+        AgentOptions::default(),
+    )
+    .expect("agent");
+    (agent, messages)
+}
+
+fn bench_agent(c: &mut Criterion) {
+    let mut group = c.benchmark_group("agent_step");
+    for neighbours in [6, 20] {
+        let (mut agent, messages) = agent_among(neighbours);
+        let input = AgentInput {
+            now: 1.0,
+            dt: 0.1,
+            localization: LocalizationInput::External {
+                pose: Vector3::new(5.0, 5.0, 0.3),
+                covariance: Matrix3::identity() * (0.04 / 9.21),
+            },
+            messages: &messages,
+            departed: &[],
+        };
+        group.bench_with_input(
+            BenchmarkId::new("external", neighbours),
+            &input,
+            |b, input| b.iter(|| black_box(agent.step(input).expect("step"))),
+        );
+    }
+    group.finish();
+}
+
+/// A typical broadcast: robot id and sequence below 128, so 75 bytes on the wire.
+#[cfg(feature = "serde")]
+fn sample_message() -> DiskMessage {
+    DiskMessage {
+        robot: 3,
+        sequence: 17,
+        stamp: 12.5,
+        center: Point2::new(4.2, 6.1),
+        radius: 0.21,
+        confidence: 0.99,
+        position_covariance: Matrix2::new(0.0048, 0.0003, 0.0003, 0.0041),
+        max_speed: 0.5,
+    }
+}
+
+/// `DiskMessage::to_bytes` and `from_bytes` (which validates the decoded message).
+#[cfg(feature = "serde")]
+fn bench_message(c: &mut Criterion) {
+    let message = sample_message();
+    let bytes = message.to_bytes();
+    let mut group = c.benchmark_group("message");
+    group.bench_function("encode", |b| {
+        b.iter(|| black_box(black_box(&message).to_bytes()))
+    });
+    group.bench_function("decode", |b| {
+        b.iter(|| black_box(DiskMessage::from_bytes(black_box(&bytes)).expect("decodes")))
+    });
+    group.finish();
+}
+
+#[cfg(feature = "serde")]
+criterion_group!(benches, bench, bench_agent, bench_message);
+#[cfg(not(feature = "serde"))]
+criterion_group!(benches, bench, bench_agent);
 criterion_main!(benches);

@@ -135,6 +135,32 @@ pub enum Error {
         /// Why it was rejected.
         reason: String,
     },
+    /// A message from another robot had a field out of its domain.
+    #[error("message from robot {robot}: {field} {reason}")]
+    InvalidMessage {
+        /// The robot the message claims to come from.
+        robot: u32,
+        /// The field that was wrong.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+    /// Bytes that should hold a message could not be decoded.
+    #[error("cannot decode {what}: {reason}")]
+    Decode {
+        /// What was being decoded.
+        what: String,
+        /// Why it failed (truncated, unknown version, malformed field…).
+        reason: String,
+    },
+    /// A transport (a pub/sub session) failed.
+    #[error("transport {what}: {reason}")]
+    Transport {
+        /// The operation that failed.
+        what: String,
+        /// The transport's own message.
+        reason: String,
+    },
     /// An iterative computation did not reach its requested accuracy.
     #[error("{what} did not converge: {reason}")]
     NoConvergence {

@@ -78,6 +78,16 @@
 //!
 //! - `scenario` (default): [`sim::Scenario`] files in TOML (serde + toml).
 //! - `parallel`: per-robot work of a planner step spread over threads (rayon).
+//! - `serde`: serde derives and a compact binary encoding (postcard) for
+//!   [`planner::DiskMessage`].
+//! - `zenoh`: [`transport`]'s Zenoh implementation, robots exchanging disks over Zenoh
+//!   (implies `serde`).
+//!
+//! ## Running on a real team
+//!
+//! One [`planner::Agent`] per robot, each with its own localisation, exchanging
+//! [`planner::DiskMessage`]s through a [`transport::Transport`]; a late or silent neighbour's
+//! disk is grown by its speed bound, so the cells keep their guarantee (docs/robots.md).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -90,6 +100,7 @@ pub mod estimation;
 pub mod geometry;
 pub mod planner;
 pub mod sim;
+pub mod transport;
 
 pub use angle::wrap_angle;
 pub use control::{MomentumDescent, UnicycleTracker};

@@ -328,3 +328,76 @@ fn partition_picture_is_drawn() -> TestResult {
     assert_svg(&path);
     Ok(())
 }
+
+#[allow(dead_code)]
+#[path = "../examples/team/main.rs"]
+mod team;
+
+/// The team example over the memory transport: with every message delivered at once the
+/// separate agents end where the one-process planner ends and the summary is written; with
+/// 0.1 s delay and 20 % loss the run goes through, reports its gV ⊆ V rate, and keeps it.
+#[test]
+fn team_example_reproduces_the_one_process_planner_and_survives_delay_and_loss() -> TestResult {
+    use team::run::{TeamOptions, contained, distributed, run_seeds};
+
+    let scenario = tiny();
+    let exact = team::run::TeamOptions::default();
+    let dir = tempfile::tempdir()?;
+    let summary = run_seeds(&scenario, &exact, 1)?;
+    let path = summary.write(dir.path())?;
+    let reference = scenario.run_guaranteed()?.final_cost();
+    let run = &summary.runs[0];
+    assert!(
+        (run.agents.final_cost - reference).abs() <= 1e-9 * reference,
+        "agents {} against one process {reference}",
+        run.agents.final_cost
+    );
+    assert_eq!(run.one_process.final_cost, reference);
+    assert!(run.max_step_cost_difference <= 1e-9 * reference);
+    assert_eq!(run.messages.delivered, run.messages.copies);
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    let agents = &json["runs"][0]["agents"];
+    assert_eq!(
+        agents["true_cost"].as_array().map(Vec::len),
+        Some(TINY_STEPS)
+    );
+    for key in [
+        "final_cost",
+        "disk_hit_rate",
+        "gv_in_v_rate",
+        "neighbour_age_mean",
+    ] {
+        assert!(agents[key].as_f64().is_some_and(f64::is_finite), "{key}");
+    }
+    assert!(json["runs"][0]["one_process"]["final_cost"].is_f64());
+    assert!(json["runs"][0]["messages"]["published"].is_u64());
+
+    let impaired = TeamOptions {
+        delay: 0.1,
+        loss: 0.2,
+        ..TeamOptions::default()
+    };
+    let run = distributed(&scenario, &impaired)?;
+    assert_eq!(run.history.steps.len(), TINY_STEPS);
+    let rate = run.checks.gv_in_v_rate();
+    assert!(rate >= 0.97, "gV ⊆ V held in {rate} of robot-steps");
+    let m = run.messages.ok_or("no message counts")?;
+    assert!(m.lost > 0 && m.delivered < m.copies);
+    assert_eq!(
+        m.delivered + m.lost + m.out_of_range + m.in_flight_at_end + m.never_arrived,
+        m.copies
+    );
+    assert!(run.checks.mean_age() > 0.0);
+    // The same run twice is the same run.
+    let again = distributed(&scenario, &impaired)?;
+    assert_eq!(again.history.final_cost(), run.history.final_cost());
+
+    // The containment check itself: a cell lies in itself, not in its neighbour's.
+    let cells = coverage_control::geometry::voronoi_cells(
+        &scenario.region()?,
+        &scenario.world()?.positions(),
+    )?;
+    assert!(contained(&cells[0], &cells[0]));
+    assert!(!contained(&cells[0], &cells[1]));
+    Ok(())
+}

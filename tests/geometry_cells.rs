@@ -416,18 +416,30 @@ fn collinear_sites_get_exact_cells() {
     }
 }
 
-/// Sites a relative 1e-15 apart (a few ulps), which the triangulation may drop or mishandle:
-/// the cells still tile the region, the pair together owning what one site
-/// alone would.
+/// Sites a relative 1e-15 apart (a few ulps) are one point by the coincidence rule; sites a
+/// relative 1e-11 apart, which the triangulation may drop or mishandle, still get cells
+/// that tile the region, the pair together owning what one site alone would.
 #[test]
 fn nearly_coincident_sites_still_tile_the_region() {
     let region = square(10.0);
     let base = scattered(60, 10.0, 8);
     for k in [0, 7, 33] {
         let b = base[k];
+        // Within a relative 1e-12 of the region: one point by the crate's coincidence rule,
+        // refused alike by the team and the per-robot routes.
         let mut sites = base.clone();
         sites.push(p(b.x * (1.0 + 1e-15), b.y * (1.0 - 1e-15)));
         assert_ne!(sites[k], sites[60]);
+        assert!(matches!(
+            voronoi_cells(&region, &sites),
+            Err(Error::CoincidentRobots { second: 60, .. })
+        ));
+        assert!(matches!(
+            voronoi_cell(60, &region, &sites),
+            Err(Error::CoincidentRobots { second: 60, .. })
+        ));
+        // Just beyond it: distinct, and exact.
+        sites[60] = b + nalgebra::Vector2::new(1e-10, -1e-10);
         let cells = voronoi_cells(&region, &sites).unwrap();
         let total: f64 = cells.iter().map(|c| c.area()).sum();
         assert!((total - 100.0).abs() < 1e-9, "{total}");

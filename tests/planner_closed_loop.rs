@@ -185,6 +185,69 @@ fn robots_join_and_leave_between_steps() {
 }
 
 #[test]
+fn a_robot_missing_from_the_input_is_predicted_and_still_commanded() {
+    let s = short_paper(1);
+    for lloyd in [false, true] {
+        let (mut left_out, mut silent): (Box<dyn Planner>, Box<dyn Planner>) = if lloyd {
+            (
+                Box::new(s.lloyd_planner().unwrap()),
+                Box::new(s.lloyd_planner().unwrap()),
+            )
+        } else {
+            (
+                Box::new(s.guaranteed_planner().unwrap()),
+                Box::new(s.guaranteed_planner().unwrap()),
+            )
+        };
+        let input = |without: Option<u32>, held: Vector2<f64>| StepInput {
+            dt: 0.1,
+            robots: (0..8)
+                .filter(|&id| Some(id) != without)
+                .map(|id| {
+                    RobotInput::new(
+                        id,
+                        if id == 2 {
+                            held
+                        } else {
+                            Vector2::new(0.2, 0.1)
+                        },
+                    )
+                })
+                .collect(),
+        };
+        let mut held = Vector2::zeros();
+        for _ in 0..3 {
+            let a = left_out.step(&input(Some(2), held)).unwrap();
+            let b = silent.step(&input(None, held)).unwrap();
+            // Robot 2 comes last, marked missing, with the belief and command of a robot that
+            // reported its last command as odometry and saw nothing.
+            held = b.commands[2].control();
+            assert_eq!(a.commands.len(), 8);
+            assert_eq!(a.reports[7].id, 2);
+            assert!(a.reports[7].missing);
+            assert!(a.reports[..7].iter().all(|r| !r.missing));
+            let mut reordered = b.clone();
+            let (cmd, mut rep) = (reordered.commands.remove(2), reordered.reports.remove(2));
+            rep.missing = true;
+            reordered.commands.push(cmd);
+            reordered.reports.push(rep);
+            assert_eq!(a.commands, reordered.commands);
+            assert_eq!(a.reports, reordered.reports);
+        }
+    }
+    // An id that never joined is still an error.
+    let mut planner = s.guaranteed_planner().unwrap();
+    assert!(
+        planner
+            .step(&StepInput {
+                dt: 0.1,
+                robots: vec![RobotInput::new(99, Vector2::zeros())]
+            })
+            .is_err()
+    );
+}
+
+#[test]
 fn bad_input_is_rejected_before_any_state_changes() {
     let s = short_paper(1);
     let mut spoiled = s.guaranteed_planner().unwrap();
@@ -198,12 +261,15 @@ fn bad_input_is_rejected_before_any_state_changes() {
     let mut unknown = good.clone();
     unknown.robots[2].id = 99;
     assert!(spoiled.step(&unknown).is_err());
-    let mut missing = good.clone();
-    missing.robots.pop();
-    assert!(matches!(
-        spoiled.step(&missing),
-        Err(Error::DimensionMismatch { .. })
-    ));
+    let mut twice = good.clone();
+    twice.robots[3].id = 4;
+    assert!(spoiled.step(&twice).is_err());
+    // A huge odometry (a unit error) is refused before any filter moves, naming the robot:
+    // the planner is not left with a diverged filter.
+    let mut huge = good.clone();
+    huge.robots[5].odometry.x = 1e155;
+    let e = spoiled.step(&huge).unwrap_err();
+    assert!(e.to_string().contains("robot 5"), "{e}");
     let mut nan = good.clone();
     nan.robots[7].odometry.x = f64::NAN;
     assert!(matches!(spoiled.step(&nan), Err(Error::NonFinite { .. })));

@@ -142,8 +142,26 @@ impl MomentumDescent {
         };
         let mut w = self.gains.momentum * self.velocity - self.gains.step_size * gradient;
         let len = w.norm();
-        if len > limit {
-            w *= limit / len;
+        if len.is_finite() {
+            if len > limit {
+                w *= limit / len;
+            }
+        } else {
+            // A huge gradient overflowed: redo it scaled, for a full step in its direction.
+            let scale = gradient.amax().max(self.velocity.amax());
+            let d = self.gains.momentum * (self.velocity / scale)
+                - self.gains.step_size * (gradient / scale);
+            w = if d.norm() > 0.0 && limit.is_finite() {
+                d / d.norm() * limit
+            } else {
+                d * f64::INFINITY
+            };
+        }
+        if !(w.x.is_finite() && w.y.is_finite()) {
+            return Err(crate::Error::NonFinite {
+                what: "momentum step".into(),
+                value: w.x + w.y,
+            });
         }
         self.velocity = w;
         Ok(w)

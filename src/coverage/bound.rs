@@ -23,7 +23,10 @@ use crate::error::{Result, ensure_non_negative};
 /// rounding can never make the bound negative.
 ///
 /// Fails with [`Error::NonFinite`](crate::Error::NonFinite) or
-/// [`Error::Negative`](crate::Error::Negative) for a bad diameter.
+/// [`Error::Negative`](crate::Error::Negative) for a bad diameter or mass, and with
+/// [`Error::InvalidParameter`](crate::Error::InvalidParameter) for an inner mass larger than the
+/// outer one beyond rounding (relative 1e-9): the regions cannot then be nested, and the bound
+/// would be claimed where it does not hold.
 ///
 /// ```
 /// use coverage_control::coverage::centroid_error_bound_from_masses;
@@ -38,6 +41,16 @@ pub fn centroid_error_bound_from_masses(
     outer_diameter: f64,
 ) -> Result<f64> {
     let dm = ensure_non_negative("outer diameter", outer_diameter)?;
+    let inner_mass = ensure_non_negative("inner mass", inner_mass)?;
+    let outer_mass = ensure_non_negative("outer mass", outer_mass)?;
+    if inner_mass > outer_mass * (1.0 + 1e-9) + f64::MIN_POSITIVE {
+        return Err(crate::Error::InvalidParameter {
+            name: "masses".into(),
+            reason: format!(
+                "inner mass {inner_mass} exceeds outer mass {outer_mass}: the regions are not nested"
+            ),
+        });
+    }
     let ratio = if outer_mass > 0.0 {
         (inner_mass / outer_mass).clamp(0.0, 1.0)
     } else {

@@ -45,9 +45,9 @@ fn check_covariance(index: usize, s: &Matrix2<f64>) -> Result<()> {
 /// precomputed moments: the expectation of $\int_W|q-p|^2\varphi$ over p ~ N(μ, Σ), since
 /// $\mathbb E|q-p|^2 = |q-\mu|^2 + \operatorname{tr}\Sigma$.
 ///
-/// Fails with [`Error::NonFinite`] for a non-finite mean or covariance entry and
-/// [`Error::NotPositiveDefinite`] for a covariance that is not symmetric positive
-/// semi-definite.
+/// Fails with [`Error::NonFinite`] for a non-finite mean or covariance entry or a cost that
+/// overflows, and [`Error::NotPositiveDefinite`] for a covariance that is not symmetric
+/// positive semi-definite.
 pub fn expected_cell_cost(
     moments: &Moments,
     mean: &Point2<f64>,
@@ -55,7 +55,9 @@ pub fn expected_cell_cost(
 ) -> Result<f64> {
     ensure_finite_point("mean", mean)?;
     check_covariance(0, covariance)?;
-    Ok(moments.cost_about(mean) + covariance.trace() * moments.mass())
+    let cost = moments.cost_about(mean) + covariance.trace() * moments.mass();
+    // Finite inputs can still overflow (a mean 1e200 away): an error, not an infinite cost.
+    crate::error::ensure_finite("expected cell cost", cost)
 }
 
 /// One cell's gradient of the expected cost with respect to the mean,

@@ -7,6 +7,11 @@ use crate::error::{Error, Result};
 /// Relative asymmetry tolerated in a caller's covariance before it is rejected.
 const SYMMETRY_TOLERANCE: f64 = 1e-9;
 
+/// The largest covariance entry accepted. No meaningful variance is near it (a standard
+/// deviation of 10¹⁵ units), and beyond it the filter's products overflow or lose every digit
+/// to cancellation (negative variances).
+pub(crate) const MAX_COVARIANCE_ENTRY: f64 = 1e30;
+
 /// Checks that `m` is finite and symmetric (to a relative tolerance) and returns its exact
 /// symmetrisation.
 fn symmetric<const D: usize>(what: &str, m: &SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>> {
@@ -19,6 +24,15 @@ fn symmetric<const D: usize>(what: &str, m: &SMatrix<f64, D, D>) -> Result<SMatr
         }
     }
     let scale = m.amax().max(f64::MIN_POSITIVE);
+    if scale > MAX_COVARIANCE_ENTRY {
+        return Err(Error::InvalidParameter {
+            name: what.into(),
+            reason: format!(
+                "an entry of magnitude {scale:e} exceeds {MAX_COVARIANCE_ENTRY:e}: no meaningful \
+                 variance is that large"
+            ),
+        });
+    }
     if (m - m.transpose()).amax() > SYMMETRY_TOLERANCE * scale {
         return Err(Error::NotPositiveDefinite { what: what.into() });
     }
@@ -69,5 +83,9 @@ mod tests {
         assert!(positive_semidefinite2("q", &Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)).is_err());
         assert!(positive_semidefinite3("p", &Matrix3::zeros()).is_ok());
         assert!(positive_semidefinite3("p", &Matrix3::from_diagonal_element(-1.0)).is_err());
+        // Finite but meaningless: refused before it can overflow the filter.
+        assert!(positive_semidefinite3("p", &Matrix3::from_diagonal_element(1e300)).is_err());
+        assert!(positive_semidefinite2("q", &Matrix2::from_diagonal_element(1e31)).is_err());
+        assert!(positive_semidefinite3("p", &Matrix3::from_diagonal_element(1e29)).is_ok());
     }
 }

@@ -20,6 +20,11 @@ use crate::error::{Error, Result, ensure_finite, ensure_finite_point, ensure_pos
 /// Size of the robot block of the state.
 const POSE: usize = 3;
 
+/// The largest state or covariance entry a predict or a new landmark may produce: beyond it
+/// the filter's products lose every digit (negative variances) or overflow. Errors and
+/// rejections report it instead.
+const MAX_MAGNITUDE: f64 = super::checks::MAX_COVARIANCE_ENTRY;
+
 /// An extended Kalman filter over the state $\mathbf x = (x, y, \theta, l_{1x}, l_{1y}, \dots,
 /// l_{Mx}, l_{My})$ with covariance $P$ ($n = 3 + 2M$).
 ///
@@ -449,7 +454,8 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     /// seconds. Only the robot block and the robot–map cross-covariances change: $O(M)$.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] for a non-finite control, dt or predicted pose;
+    /// [`Error::NonFinite`] for a non-finite control, dt or predicted pose, or one whose pose or
+    /// covariance entries would exceed 1e30 (meaningless, and the arithmetic would overflow);
     /// [`Error::NonPositive`] for `dt <= 0`. The filter is unchanged on error.
     pub fn predict(&mut self, control: &Vector2<f64>, dt: f64) -> Result<()> {
         ensure_finite("control v", control.x)?;
@@ -478,7 +484,8 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             .iter()
             .chain(f.iter())
             .chain(prr.iter())
-            .all(|v| v.is_finite()))
+            .all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE))
+            || (0..3).any(|i| prr[(i, i)] < 0.0)
         {
             return Err(Error::NonFinite {
                 what: "predicted pose or covariance".into(),
@@ -561,7 +568,9 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
                             distance_squared: d2,
                         };
                     }
-                    self.fuse(k, &inn);
+                    if !self.fuse(k, &inn) {
+                        return Association::Rejected(Rejection::SingularInnovation);
+                    }
                     Association::Fused {
                         landmark: k,
                         distance_squared: d2,
@@ -584,7 +593,9 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
                 match best {
                     Some((k, inn, d2)) if d2 <= self.gate => {
                         self.record_innovation(k, &inn);
-                        self.fuse(k, &inn);
+                        if !self.fuse(k, &inn) {
+                            return Association::Rejected(Rejection::SingularInnovation);
+                        }
                         Association::Fused {
                             landmark: k,
                             distance_squared: d2,
@@ -670,8 +681,9 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     }
 
     /// The Kalman update for one measurement of landmark `k`: $O(n)$ for $B = PH^\top$, $O(n^2)$
-    /// for the rank-2 downdate of $P$. Cannot fail.
-    fn fuse(&mut self, k: usize, inn: &Innovation) {
+    /// for the rank-2 downdate of $P$. `false` (and nothing changed) if some variance would
+    /// come out negative beyond rounding.
+    fn fuse(&mut self, k: usize, inn: &Innovation) -> bool {
         let n = self.n;
         let a = POSE + 2 * k;
         debug_assert!(inn.nu.iter().all(|v| v.is_finite()));
@@ -700,8 +712,25 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             *b0 /= c00;
             *b1 = (*b1 - *b0 * c10) / c11;
         }
-        // x += L C⁻¹ ν.
+        // Every variance after the update is P_ii − (L_i0² + L_i1²): if one would come out
+        // negative beyond rounding (an update so informative that the arithmetic cannot carry
+        // it, e.g. a noise of 1e-300), refuse the observation before anything changes.
+        let data = self.cov.as_slice();
         let (w0, w1) = (inn.w.x, inn.w.y);
+        let mean = self.mean.as_slice();
+        for (i, (p, q)) in l0.iter().zip(&*l1).enumerate() {
+            let var = data[i * cap + i];
+            let after = var - (p * p + q * q);
+            let moved = mean[i] + (p * w0 + q * w1);
+            if !after.is_finite()
+                || after < -1e-9 * var.abs() - f64::MIN_POSITIVE
+                || !moved.is_finite()
+                || moved.abs() > MAX_MAGNITUDE
+            {
+                return false;
+            }
+        }
+        // x += L C⁻¹ ν.
         for ((x, p), q) in self.mean.as_mut_slice()[..n].iter_mut().zip(&*l0).zip(&*l1) {
             *x += p * w0 + q * w1;
         }
@@ -714,7 +743,12 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             for ((x, p), q) in col.iter_mut().zip(&*l0).zip(&*l1) {
                 *x -= p * pj + q * qj;
             }
+            // Rounding may leave a variance a few ulps below zero (checked above).
+            if col[j] < 0.0 {
+                col[j] = 0.0;
+            }
         }
+        true
     }
 
     /// Appends the landmark that measurement `z` implies, with the inverse-observation
@@ -732,7 +766,11 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             .iter()
             .chain(jx.iter())
             .chain(pll.iter())
-            .all(|v| v.is_finite()))
+            .all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE))
+            // Positive semi-definite, or the arithmetic has lost it (huge lever arms).
+            || pll.m11 < 0.0
+            || pll.m22 < 0.0
+            || pll.m11 * pll.m22 < pll.m12 * pll.m12 * (1.0 - 1e-9)
         {
             return Association::Rejected(Rejection::SingularInnovation);
         }

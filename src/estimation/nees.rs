@@ -3,7 +3,7 @@
 use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
 
 use crate::angle::wrap_angle;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 
 /// The pose error $\hat x - x$ with the heading difference wrapped to $(-\pi, \pi]$.
 pub fn pose_error(estimate: &Vector3<f64>, truth: &Vector3<f64>) -> Vector3<f64> {
@@ -24,7 +24,8 @@ pub fn pose_error(estimate: &Vector3<f64>, truth: &Vector3<f64>) -> Vector3<f64>
 /// ```
 ///
 /// # Errors
-/// [`Error::NotPositiveDefinite`] if `covariance` is not positive definite.
+/// [`Error::NotPositiveDefinite`] if `covariance` is not positive definite;
+/// [`Error::NonFinite`] if the NEES is not finite (a NaN or overflowing error).
 pub fn pose_nees(
     estimate: &Vector3<f64>,
     covariance: &Matrix3<f64>,
@@ -36,14 +37,16 @@ pub fn pose_nees(
         .ok_or_else(|| Error::NotPositiveDefinite {
             what: "pose covariance".into(),
         })?;
-    Ok(e.dot(&chol.solve(&e)))
+    // A NaN or overflowing error is an error, not a statistic.
+    ensure_finite("pose NEES", e.dot(&chol.solve(&e)))
 }
 
 /// The position NEES $e^\top \Sigma^{-1} e$, $e = \hat p - p$; $\chi^2_2$ for a consistent
 /// filter.
 ///
 /// # Errors
-/// [`Error::NotPositiveDefinite`] if `covariance` is not positive definite.
+/// [`Error::NotPositiveDefinite`] if `covariance` is not positive definite;
+/// [`Error::NonFinite`] if the NEES is not finite.
 pub fn position_nees(
     estimate: &Point2<f64>,
     covariance: &Matrix2<f64>,
@@ -55,7 +58,7 @@ pub fn position_nees(
         .ok_or_else(|| Error::NotPositiveDefinite {
             what: "position covariance".into(),
         })?;
-    Ok(e.dot(&chol.solve(&e)))
+    ensure_finite("position NEES", e.dot(&chol.solve(&e)))
 }
 
 #[cfg(test)]

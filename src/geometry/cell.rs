@@ -95,21 +95,45 @@ impl Cell {
     }
 
     /// Whether `p` lies in the closed cell, by the winding number of the boundary about `p`.
+    ///
+    /// Points within a relative $10^{-12}$ of the cell's size (plus the rounding of its
+    /// coordinates) of the boundary count as inside. Repeated vertices (edges of zero length)
+    /// and collinear runs of vertices are harmless: a zero-length edge neither crosses the ray
+    /// nor has points of its own, and the crossing rule counts half-open edges, so a vertex on
+    /// the ray is counted once.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
         let n = self.vertices.len();
-        if n < 3 {
+        if n < 3 || !(p.x.is_finite() && p.y.is_finite()) {
+            return false;
+        }
+        let first = self.vertices[0];
+        let (lo, hi) = self
+            .vertices
+            .iter()
+            .fold((first, first), |(lo, hi), v| (lo.inf(v), hi.sup(v)));
+        let size = (hi - lo).amax();
+        let magnitude = lo.coords.amax().max(hi.coords.amax());
+        let eps = 1e-12 * size + 8.0 * f64::EPSILON * magnitude;
+        // Far outside the bounding box: outside, without further arithmetic.
+        if p.x < lo.x - eps || p.x > hi.x + eps || p.y < lo.y - eps || p.y > hi.y + eps {
             return false;
         }
         let mut winding = 0i32;
         for k in 0..n {
             let a = self.vertices[k];
             let b = self.vertices[(k + 1) % n];
-            let side = cross(&(b - a), &(p - a));
-            let len = (b - a).norm();
-            // On the boundary counts as inside.
-            if side.abs() <= 1e-12 * len.max(1.0)
-                && (p - a).dot(&(b - a)) >= 0.0
-                && (p - b).dot(&(a - b)) >= 0.0
+            let e = b - a;
+            let len2 = e.norm_squared();
+            if len2 == 0.0 {
+                continue;
+            }
+            let w = p - a;
+            let side = cross(&e, &w);
+            // On the boundary (within eps of the segment) counts as inside.
+            let t = w.dot(&e);
+            if side.abs() <= eps * len2.sqrt()
+                && t >= -eps * len2.sqrt()
+                && t <= len2 * (1.0 + 1e-15) + eps * len2.sqrt()
             {
                 return true;
             }

@@ -17,6 +17,8 @@ pub(crate) struct Constraint {
     min_rho: f64,
     /// The direction of that approach, $v / |v|$.
     closest: Vector2<f64>,
+    /// $\sigma / |v|$, so that the denominator per unit of $|v|$ is one dot product.
+    sigma_unit: f64,
     /// The hyperbola carrying a curved constraint, for sampling; `None` for a straight line.
     branch: Option<Branch>,
 }
@@ -68,6 +70,7 @@ impl Constraint {
             sigma,
             min_rho: kappa / (norm + sigma),
             closest: v / norm,
+            sigma_unit: sigma / norm,
             branch,
         }
     }
@@ -134,6 +137,15 @@ impl Constraint {
         } else {
             f64::INFINITY
         }
+    }
+
+    /// How well `rho(omega)` is conditioned: its denominator over $|v|$,
+    /// $\omega\cdot\hat v + \sigma/|v|$ (larger is better). The relative error of the radius
+    /// is the direction's rounding over this: the bisector of two nearly coincident sites,
+    /// seen nearly along itself, is ill-conditioned where the region edge it meets is not.
+    #[inline]
+    pub(crate) fn conditioning(&self, omega: &Vector2<f64>) -> f64 {
+        omega.dot(&self.closest) + self.sigma_unit
     }
 
     /// Unit directions where `self` and `other` give the same radius: the unit solutions of

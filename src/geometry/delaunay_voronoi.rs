@@ -80,7 +80,7 @@ pub(crate) fn voronoi_into(
         .points
         .extend(sites.iter().map(|p| delaunator::Point { x: p.x, y: p.y }));
     let mut t = delaunator::triangulate(&buffers.points);
-    let merge_eps2 = (MERGE_REL * region.scale()).powi(2);
+    let merge_eps2 = region.tolerance(MERGE_REL).powi(2);
     let usable = !t.is_empty()
         && circumcircles(region, sites, &t, &mut buffers.circles)
         && hull_is_convex(sites, &t.hull)
@@ -138,10 +138,16 @@ fn circumcircles(
     true
 }
 
-/// The circumcircle of triangle `v` (three site indices), or `None` if it is not clockwise.
+/// The circumcircle of triangle `v` (three site indices), or `None` if it is not clockwise
+/// or two of its sites are coincident by the crate's rule (`partition::coincident_eps`).
+/// The closest pair of sites is an edge of every Delaunay triangulation, so a certified
+/// triangulation without such an edge has no coincident sites at all; with one, the caller
+/// falls back to the sorted check, which names the pair.
 fn circle_of(region: &ConvexPolygon, sites: &[Point2<f64>], v: &[usize]) -> Option<Circle> {
     let [a, b, c] = [sites[v[0]], sites[v[1]], sites[v[2]]];
-    match circumcentre(a, b, c) {
+    let coincident = super::partition::coincident_eps(region);
+    // A margin over the sorted check's own rounding: the fallback decides near the threshold.
+    match circumcentre(a, b, c, coincident * coincident * (1.0 + 1e-6)) {
         Turn::Clockwise(centre) => Some(Circle {
             centre,
             radius2: (centre - a).norm_squared(),
@@ -168,12 +174,16 @@ enum Turn {
     Flat,
     /// Counter-clockwise.
     CounterClockwise,
+    /// Two of the points are one by the coincidence rule.
+    Coincident,
 }
 
 /// The centre of the circle through `a`, `b`, `c` if they turn clockwise clearly. Taken
 /// relative to the vertex opposite the longest side, so that the cross product of the two
 /// shorter sides does not cancel, even when two of the points nearly coincide.
-fn circumcentre(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> Turn {
+///
+/// Two points at most `coincident2` apart (squared) make it [`Turn::Coincident`].
+fn circumcentre(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>, coincident2: f64) -> Turn {
     let (ab, bc, ca) = (
         (b - a).norm_squared(),
         (c - b).norm_squared(),
@@ -186,6 +196,9 @@ fn circumcentre(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> Turn {
     } else {
         (c, a, b, ca, bc)
     };
+    if dd.min(ee) <= coincident2 {
+        return Turn::Coincident;
+    }
     let (d, e) = (p - o, q - o);
     let turn = cross(&d, &e);
     // |turn| = |d||e| sin θ, θ the largest angle.
@@ -473,7 +486,7 @@ fn clip_by_bisector(
 }
 
 /// Keeps the part of the convex polygon `poly` where $(q - m)\cdot n \le 0$, into `out`.
-fn clip_half_plane(
+pub(crate) fn clip_half_plane(
     poly: &[Point2<f64>],
     out: &mut Vec<Point2<f64>>,
     m: &Point2<f64>,
@@ -636,9 +649,16 @@ mod tests {
         slanted.retain(|q| hexagon.contains(q));
         slanted.extend((1..12).map(|k| {
             let d = b - a;
-            hexagon
-                .project(&(a + d * (f64::from(k) / 12.0) + Vector2::new(d.y, -d.x) * 0.1))
-                .unwrap()
+            // The projection of a point just outside onto the edge (parry's point query, as
+            // the crate's projection once was): on the edge to rounding.
+            use super::super::parry_glue::to_parry;
+            use parry2d_f64::query::PointQuery;
+            let q = a + d * (f64::from(k) / 12.0) + Vector2::new(d.y, -d.x) * 0.1;
+            let shape = parry2d_f64::shape::ConvexPolygon::from_convex_polyline_unmodified(
+                hexagon.vertices().iter().map(to_parry).collect(),
+            )
+            .expect("a hexagon");
+            Point2::from(shape.project_local_point(to_parry(&q), true).point)
         }));
         for (region, sites) in [(&region, tilted), (&hexagon, slanted)] {
             let mut buffers = ClipBuffers::default();
@@ -768,8 +788,16 @@ mod tests {
                     Some(cells) => assert_cells_exact(&region, &sites, &cells, "certified"),
                     None => refused += 1,
                 }
-                let cells = partitioner.voronoi_cells(&region, &sites).unwrap();
-                assert_cells_exact(&region, &sites, &cells, "public");
+                // Sites within the coincidence rule (a relative 1e-12 of the region) are
+                // refused; all others get exact cells.
+                match partitioner.voronoi_cells(&region, &sites) {
+                    Ok(cells) => assert_cells_exact(&region, &sites, &cells, "public"),
+                    Err(crate::Error::CoincidentRobots { first, second, .. }) => {
+                        let d = (sites[first] - sites[second]).norm();
+                        assert!(d <= super::super::partition::coincident_eps(&region), "{d}");
+                    }
+                    Err(e) => panic!("{e}"),
+                }
             }
         }
         assert!(refused > 0, "no triangulation was refused");

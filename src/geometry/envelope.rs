@@ -64,7 +64,20 @@ const NARROW: f64 = 3.0;
 impl Envelope {
     /// Resets the envelope to the region seen from `center`, which must lie in the region;
     /// edges closer than `boundary_eps` to it count as passing through it.
+    ///
+    /// A centre just outside (within `boundary_eps`, as the callers check) is replaced by its
+    /// projection, so that the envelope is always seen from a point of the region and the
+    /// cell never has a negative area; [`center`](Self::center) is then that point.
     pub(crate) fn reset(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
+        self.reset_at(region, center, boundary_eps);
+        if self.constraints.iter().any(|c| c.min_rho() < 0.0)
+            && let Ok(inside) = region.project(&center)
+        {
+            self.reset_at(region, inside, boundary_eps);
+        }
+    }
+
+    fn reset_at(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
         self.center = center;
         self.constraints.clear();
         self.theta.clear();
@@ -128,24 +141,55 @@ impl Envelope {
         for k in 0..m {
             if self.radius[k].is_nan() {
                 let w = &self.dirs[k];
-                let here = self.constraints[self.owner[k]].rho(w);
-                let before = if k > 0 {
-                    self.constraints[self.owner[k - 1]].rho(w)
+                let prev = if k > 0 {
+                    Some(self.owner[k - 1])
                 } else if self.closed {
-                    self.constraints[self.owner[m - 1]].rho(w)
+                    Some(self.owner[m - 1])
                 } else {
-                    f64::INFINITY
+                    None
                 };
-                self.radius[k] = here.min(before);
+                self.radius[k] = match prev {
+                    Some(o) => self.breakpoint_radius(self.owner[k], o, w),
+                    None => self.constraints[self.owner[k]].rho(w),
+                };
             }
             max = max.max(self.radius[k]);
         }
         let w = &self.end_dir;
-        self.end_radius = self.constraints[self.owner[m - 1]].rho(w);
-        if self.closed {
-            self.end_radius = self.end_radius.min(self.constraints[self.owner[0]].rho(w));
-        }
+        self.end_radius = if self.closed {
+            self.breakpoint_radius(self.owner[m - 1], self.owner[0], w)
+        } else {
+            self.constraints[self.owner[m - 1]].rho(w)
+        };
         self.max_radius = max.max(self.end_radius);
+    }
+
+    /// The radius at a breakpoint between the pieces of constraints `a` and `b`, along `w`:
+    /// both give it (it is where they cross, or a region vertex), so it is taken from the
+    /// better conditioned of the two. Taking the smaller instead let the bisector of two
+    /// nearly coincident sites, seen almost along itself, move the vertex where it meets a
+    /// region edge by up to ε R²/d along the bisector, off that edge: a sliver of V lost
+    /// from dgV.
+    ///
+    /// Where the two agree to a relative 1e-12 (nearly always) the smaller is taken, as
+    /// before; only a real disagreement, which only ill-conditioning causes, pays for the
+    /// conditioning test.
+    #[inline(always)]
+    fn breakpoint_radius(&self, a: usize, b: usize, w: &Vector2<f64>) -> f64 {
+        let (ca, cb) = (&self.constraints[a], &self.constraints[b]);
+        let (ra, rb) = (ca.rho(w), cb.rho(w));
+        // (Both infinite: NaN, false, and the test below returns infinity.)
+        if (ra - rb).abs() <= 1e-12 * (ra + rb) {
+            return ra.min(rb);
+        }
+        if !(ra.is_finite() && rb.is_finite()) {
+            return ra.min(rb);
+        }
+        if ca.conditioning(w) >= cb.conditioning(w) {
+            ra
+        } else {
+            rb
+        }
     }
 
     /// The largest radius of the envelope: the farthest point of the cell from the centre.
@@ -307,9 +351,18 @@ impl Envelope {
     }
 
     /// Writes the boundary, counter-clockwise, into `out`: exact breakpoints, and curved
-    /// pieces sampled so that no chord is farther than `tolerance` from its arc.
-    pub(crate) fn polygon(&self, tolerance: f64, out: &mut Vec<Point2<f64>>) {
+    /// pieces sampled so that no chord is farther than `tolerance` from its arc. Returns
+    /// `false` (with `out` incomplete) if that would take more than `budget` vertices: the
+    /// work is bounded by the budget whatever the tolerance.
+    pub(crate) fn polygon(
+        &self,
+        tolerance: f64,
+        budget: usize,
+        out: &mut Vec<Point2<f64>>,
+    ) -> bool {
         out.clear();
+        // Refinement stops once the budget is exceeded, which the caller then learns.
+        let cap = budget.saturating_add(1);
         if !self.closed {
             out.push(self.center);
         }
@@ -331,9 +384,12 @@ impl Envelope {
                     ends,
                     cosh_half_width(c0, s0, c1, s1),
                     tolerance,
-                    0,
+                    (0, cap),
                     out,
                 );
+                if out.len() > budget {
+                    return false;
+                }
             }
         }
         if !self.closed {
@@ -345,6 +401,7 @@ impl Envelope {
         while out.len() > 1 && (out[0] - out[out.len() - 1]).norm() <= scale {
             out.pop();
         }
+        out.len() <= budget
     }
 
     /// Appends the interior sample points of the arc between two points of `branch` (ends
@@ -353,6 +410,8 @@ impl Envelope {
     /// The mid-parameter point needs no exponential: $\cosh t_m = (\cosh t_0 + \cosh t_1) /
     /// (2\cosh\frac{t_1-t_0}{2})$, likewise for $\sinh$, and the halves' $\cosh$ of half
     /// their width is $\sqrt{(1 + \cosh\frac{t_1-t_0}{2})/2}$.
+    ///
+    /// Stops refining once `out` holds `budget` points (the caller checks the count).
     #[allow(clippy::type_complexity)]
     fn sample(
         &self,
@@ -360,7 +419,7 @@ impl Envelope {
         ((c0, s0, p0), (c1, s1, p1)): ((f64, f64, Point2<f64>), (f64, f64, Point2<f64>)),
         cosh_half: f64,
         tolerance: f64,
-        depth: u32,
+        (depth, budget): (u32, usize),
         out: &mut Vec<Point2<f64>>,
     ) {
         let k = 0.5 / cosh_half;
@@ -378,7 +437,7 @@ impl Envelope {
         // polar graph.
         let (u0, u1) = (p0 - self.center, p1 - self.center);
         let narrow = u0.dot(&u1) > 0.0;
-        if (flat && narrow) || depth >= MAX_DEPTH {
+        if (flat && narrow) || depth >= MAX_DEPTH || out.len() >= budget {
             return;
         }
         let cosh_quarter = (0.5 * (1.0 + cosh_half)).sqrt();
@@ -388,7 +447,7 @@ impl Envelope {
             ((c0, s0, p0), m),
             cosh_quarter,
             tolerance,
-            depth + 1,
+            (depth + 1, budget),
             out,
         );
         out.push(pm);
@@ -397,9 +456,9 @@ impl Envelope {
             (m, (c1, s1, p1)),
             cosh_quarter,
             tolerance,
-            depth + 1,
+            (depth + 1, budget),
             out,
-        );
+        )
     }
 
     /// The envelope radius along angle `theta` (for tests).
@@ -469,23 +528,44 @@ mod tests {
         let mut env = Envelope::default();
         env.reset(&region, Point2::new(0.5, 0.5), 1e-12);
         let mut out = Vec::new();
-        env.polygon(1e-3, &mut out);
+        env.polygon(1e-3, usize::MAX, &mut out);
         assert_eq!(out.len(), 4);
         let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
         assert!((area - 2.0).abs() < 1e-12);
         assert!((env.max_radius() - (1.5f64.powi(2) + 0.25).sqrt()).abs() < 1e-12);
         // On the boundary: the centre joins the outline.
         env.reset(&region, Point2::new(1.0, 0.0), 1e-12);
-        env.polygon(1e-3, &mut out);
+        env.polygon(1e-3, usize::MAX, &mut out);
         assert_eq!(out.len(), 5);
         let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
         assert!((area - 2.0).abs() < 1e-12);
         // At a corner.
         env.reset(&region, Point2::new(0.0, 0.0), 1e-12);
-        env.polygon(1e-3, &mut out);
+        env.polygon(1e-3, usize::MAX, &mut out);
         assert_eq!(out.len(), 4);
         let area = super::super::polygon::signed_area2(out.iter().copied()) / 2.0;
         assert!((area - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sampling_stops_at_the_vertex_budget() {
+        let region =
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0)).unwrap();
+        let c = Point2::new(1.0, 2.0);
+        let mut env = Envelope::default();
+        env.reset(&region, c, 1e-12);
+        env.insert(Constraint::dual(&c, 0.2, &Point2::new(3.0, 2.0), 0.3).unwrap());
+        let mut out = Vec::new();
+        assert!(env.polygon(1e-3, usize::MAX, &mut out));
+        let needed = out.len();
+        assert!(needed > 20);
+        assert!(env.polygon(1e-3, needed, &mut out));
+        assert!(!env.polygon(1e-3, needed / 2, &mut out));
+        // The pending levels of the recursion (at most `MAX_DEPTH`) may each add one point.
+        assert!(out.len() <= needed / 2 + 1 + MAX_DEPTH as usize);
+        // A tolerance of 1e-300 would need some 10^150 vertices: stopped at the budget.
+        assert!(!env.polygon(1e-300, 1000, &mut out));
+        assert!(out.len() <= 1001 + MAX_DEPTH as usize);
     }
 
     #[test]
@@ -524,7 +604,7 @@ mod tests {
             assert!((env.radius[k] - env.radius_at(t)).abs() < 1e-9);
         }
         let mut out = Vec::new();
-        env.polygon(1e-4, &mut out);
+        env.polygon(1e-4, usize::MAX, &mut out);
         for p in &out {
             let u = p - c;
             let rho = env.radius_at(u.y.atan2(u.x));

@@ -21,16 +21,19 @@ mod cell;
 mod constraint;
 mod delaunay_voronoi;
 mod disk;
+mod disk_clip;
 mod envelope;
+#[cfg(test)]
 mod parry_glue;
 mod partition;
 mod polygon;
 
 pub use cell::{Cell, CellKind};
 pub use disk::Disk;
+pub use disk_clip::clip_to_disk;
 pub use partition::{
-    Partitioner, dual_guaranteed_cell, dual_guaranteed_cells, guaranteed_cell, guaranteed_cells,
-    voronoi_cell, voronoi_cells,
+    MAX_CELL_VERTICES, Partitioner, dual_guaranteed_cell, dual_guaranteed_cells, guaranteed_cell,
+    guaranteed_cells, voronoi_cell, voronoi_cells,
 };
 pub use polygon::ConvexPolygon;
 pub(crate) use polygon::point_set_diameter;

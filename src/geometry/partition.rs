@@ -44,10 +44,29 @@
 //!
 //! # Centres on and off the region
 //!
-//! A centre must lie in the region (closed; within a relative $10^{-12}$ of its boundary):
-//! otherwise the call fails with [`Error::OutsideRegion`]. Project an estimate first with
-//! [`ConvexPolygon::project`]. A centre on the boundary is handled exactly (the cell then has
-//! the centre as a vertex).
+//! A centre must lie in the region (closed; within a relative $10^{-12}$ of the region's
+//! size, plus the rounding of its coordinates, of its boundary): otherwise the call fails
+//! with [`Error::OutsideRegion`]. Project an estimate first with [`ConvexPolygon::project`].
+//! A centre on the boundary is handled exactly (the cell then has the centre as a vertex); a
+//! centre accepted just outside (within that tolerance) is taken at its projection for its
+//! own gV and dgV cells, whose kernel is then that projection.
+//!
+//! # Robustness rules
+//!
+//! - **Coincidence.** Two centres at most a relative $10^{-12}$ of the region's size apart
+//!   (plus the rounding of the coordinates) are one point: [`Error::CoincidentRobots`], from
+//!   V, gV and dgV, team and per-robot functions alike.
+//! - **Nearly coincident robots.** For gV and dgV, two robots closer than a relative
+//!   $10^{-8}$ are treated as overlapping disks: no dgV bound between them, empty gV cells.
+//!   Both are conservative (gV ⊆ V ⊆ dgV still holds); the crossings of two such robots'
+//!   bisector would otherwise be ill-conditioned.
+//! - **Tolerance floor.** The arc tolerance used is
+//!   $\max(\text{tolerance}, 10^{-10} \times \text{size} + \text{coordinate rounding})$, size the
+//!   region's bounding-box diagonal: a smaller request cannot make the work grow without
+//!   bound.
+//! - **Vertex budget.** A gV or dgV cell needing more than [`MAX_CELL_VERTICES`] vertices
+//!   fails with [`Error::InvalidParameter`] naming the tolerance (the outputs are then left
+//!   as they were).
 
 use std::ops::ControlFlow;
 
@@ -95,6 +114,10 @@ pub struct Partitioner {
     dgv: Envelope,
     clip: ClipBuffers,
     by_distance: Vec<(f64, usize)>,
+    /// Cells of the call before last, filled by the next call and swapped with the caller's
+    /// on success (so a failed call leaves the caller's cells as they were).
+    spare_gv: Vec<Cell>,
+    spare_dgv: Vec<Cell>,
 }
 
 /// One team partition's shared, read-only inputs, so each robot's cells can be built by any
@@ -127,10 +150,33 @@ impl Job<'_> {
         // Inputs were checked, so this cannot fail; the outputs are complete either way.
         p.feed_from_tree(&mut build, self.disks, self.tree, self.guess)?;
         if let Some(cell) = gv {
-            p.emit(CellKind::Guaranteed, build.gv_empty, self.tolerance, cell);
+            p.emit(
+                CellKind::Guaranteed,
+                build.gv_empty,
+                self.tolerance,
+                i,
+                cell,
+            )?;
         }
         if let Some(cell) = dgv {
-            p.emit(CellKind::DualGuaranteed, false, self.tolerance, cell);
+            p.emit(CellKind::DualGuaranteed, false, self.tolerance, i, cell)?;
+        }
+        Ok(())
+    }
+
+    /// Every robot's cells, in turn (or on rayon's pool with the `parallel` feature).
+    fn run(&self, p: &mut Partitioner, gv: &mut [Cell], dgv: &mut [Cell]) -> Result<()> {
+        #[cfg(feature = "parallel")]
+        if rayon::current_num_threads() > 1 && self.disks.len() >= PARALLEL_MIN_ROBOTS {
+            return self.run_parallel(gv, dgv);
+        }
+        for i in 0..self.disks.len() {
+            self.robot(
+                p,
+                i,
+                self.wanted.gv.then(|| &mut gv[i]),
+                self.wanted.dgv.then(|| &mut dgv[i]),
+            )?;
         }
         Ok(())
     }
@@ -191,8 +237,31 @@ impl Wanted {
 const BOUNDARY_REL: f64 = 1e-12;
 
 fn boundary_eps(region: &ConvexPolygon) -> f64 {
-    BOUNDARY_REL * region.scale()
+    region.tolerance(BOUNDARY_REL)
 }
+
+/// Relative distance (of the region's size, plus the rounding of its coordinates) under
+/// which two centres are one: [`Error::CoincidentRobots`], for V, gV and dgV alike.
+pub(crate) const COINCIDENT_REL: f64 = 1e-12;
+
+/// The distance at or under which two centres are coincident.
+pub(crate) fn coincident_eps(region: &ConvexPolygon) -> f64 {
+    region.tolerance(COINCIDENT_REL)
+}
+
+/// Relative distance under which the envelope treats two distinct robots as overlapping
+/// disks: no dgV bound from each other, empty gV cells. Both are conservative (dgV only
+/// grows, gV only shrinks), and they keep gV ⊆ V ⊆ dgV where the envelope's crossings would
+/// lose precision (the bisector of two nearly coincident sites).
+pub(crate) const NEAR_REL: f64 = 1e-8;
+
+/// The smallest tolerance used to sample the hyperbolic arcs, relative to the region's size
+/// (plus the rounding of its coordinates): a smaller requested tolerance is raised to it.
+pub(crate) const TOLERANCE_FLOOR_REL: f64 = 1e-10;
+
+/// The most vertices one gV or dgV cell may have; a tolerance that needs more fails with
+/// [`Error::InvalidParameter`] instead of allocating without bound.
+pub const MAX_CELL_VERTICES: usize = 1 << 20;
 
 /// Checks a team's centres: non-empty, finite, in the region, pairwise distinct.
 fn check_team(
@@ -200,7 +269,7 @@ fn check_team(
     centers: impl ExactSizeIterator<Item = Point2<f64>> + Clone,
 ) -> Result<()> {
     check_placed(region, centers.clone())?;
-    check_distinct(centers)
+    check_distinct(region, centers)
 }
 
 /// The first part of [`check_team`]: non-empty, finite, in the region.
@@ -227,22 +296,47 @@ fn check_placed(
     Ok(())
 }
 
-/// The second part of [`check_team`]: no two centres equal.
-fn check_distinct(centers: impl Iterator<Item = Point2<f64>>) -> Result<()> {
+/// The second part of [`check_team`]: no two centres within [`coincident_eps`] of each
+/// other (the pair reported is the lowest first index, then the lowest second).
+fn check_distinct(
+    region: &ConvexPolygon,
+    centers: impl Iterator<Item = Point2<f64>>,
+) -> Result<()> {
+    let eps = coincident_eps(region);
     let mut sorted: Vec<(Point2<f64>, usize)> = centers.zip(0..).collect();
     sorted.sort_unstable_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)));
-    for w in sorted.windows(2) {
-        if w[0].0 == w[1].0 {
-            let (first, second) = (w[0].1.min(w[1].1), w[0].1.max(w[1].1));
-            return Err(Error::CoincidentRobots {
-                first,
-                second,
-                x: w[0].0.x,
-                y: w[0].0.y,
-            });
+    let mut found: Option<(usize, usize, Point2<f64>)> = None;
+    for k in 0..sorted.len() {
+        let (p, i) = sorted[k];
+        for &(q, j) in &sorted[k + 1..] {
+            if q.x - p.x > eps {
+                break;
+            }
+            if within(&p, &q, eps) {
+                let pair = (i.min(j), i.max(j), if i < j { p } else { q });
+                if found.is_none_or(|f| (pair.0, pair.1) < (f.0, f.1)) {
+                    found = Some(pair);
+                }
+            }
         }
     }
-    Ok(())
+    match found {
+        Some((first, second, c)) => Err(Error::CoincidentRobots {
+            first,
+            second,
+            x: c.x,
+            y: c.y,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Whether `p` and `q` are at most `eps` apart, without squaring the (possibly tiny)
+/// difference.
+pub(crate) fn within(p: &Point2<f64>, q: &Point2<f64>, eps: f64) -> bool {
+    let d = q - p;
+    let m = d.amax();
+    m <= eps && (m == 0.0 || m * (d / m).norm() <= eps)
 }
 
 fn check_index(index: usize, len: usize) -> Result<()> {
@@ -256,8 +350,9 @@ fn check_index(index: usize, len: usize) -> Result<()> {
     Ok(())
 }
 
-fn check_tolerance(tolerance: f64) -> Result<f64> {
-    ensure_positive("tolerance", tolerance)
+/// The tolerance checked, and raised to the floor [`TOLERANCE_FLOOR_REL`] of the region.
+fn check_tolerance(region: &ConvexPolygon, tolerance: f64) -> Result<f64> {
+    Ok(ensure_positive("tolerance", tolerance)?.max(region.tolerance(TOLERANCE_FLOOR_REL)))
 }
 
 fn largest_radius(disks: &[Disk]) -> f64 {
@@ -289,6 +384,8 @@ struct Build {
     gv_on: bool,
     dgv_on: bool,
     gv_empty: bool,
+    /// Robots this close are treated as overlapping disks ([`NEAR_REL`]).
+    near: f64,
 }
 
 impl Partitioner {
@@ -343,12 +440,16 @@ impl Partitioner {
         prune: bool,
     ) -> Build {
         let eps = boundary_eps(region);
-        let ci = disks[i].center();
+        // A centre accepted just outside is taken at its projection by the envelope (see
+        // `Envelope::reset`): the constraints are built from that point.
+        let mut ci = disks[i].center();
         if wanted.gv {
             self.gv.reset(region, ci, eps);
+            ci = self.gv.center();
         }
         if wanted.dgv {
             self.dgv.reset(region, ci, eps);
+            ci = self.dgv.center();
         }
         Build {
             i,
@@ -359,11 +460,13 @@ impl Partitioner {
             gv_on: wanted.gv,
             dgv_on: wanted.dgv,
             gv_empty: false,
+            near: region.tolerance(NEAR_REL),
         }
     }
 
     /// Inserts robot `j`, at distance `d` from the centre; neighbours must come nearest
     /// first. Returns `false` once no robot at distance `d` or more can change the cells.
+    #[inline]
     fn feed(&mut self, b: &mut Build, disks: &[Disk], j: usize, d: f64) -> Result<bool> {
         if j == b.i {
             return Ok(true);
@@ -385,6 +488,12 @@ impl Partitioner {
         }
         let (ci, ri) = (b.ci, b.ri);
         let (cj, rj) = (disks[j].center(), disks[j].radius());
+        if d <= b.near {
+            // Nearly coincident: as if the disks overlapped (conservative for both cells).
+            b.gv_empty = b.gv_empty || b.gv_on;
+            b.gv_on = false;
+            return Ok(true);
+        }
         if b.gv_on {
             match Constraint::guaranteed(&ci, ri, &cj, rj) {
                 Some(c) => self.gv.insert(c),
@@ -500,16 +609,38 @@ impl Partitioner {
         sort_nearest_first(&mut self.by_distance);
     }
 
-    /// Writes the requested cells of robot `i` after [`build`](Self::build).
-    fn emit(&self, kind: CellKind, gv_empty: bool, tolerance: f64, cell: &mut Cell) {
+    /// Writes the requested cells of robot `i` after [`build`](Self::build); fails with
+    /// [`Error::InvalidParameter`] (naming the tolerance) if the cell would need more than
+    /// [`MAX_CELL_VERTICES`] vertices.
+    fn emit(
+        &self,
+        kind: CellKind,
+        gv_empty: bool,
+        tolerance: f64,
+        i: usize,
+        cell: &mut Cell,
+    ) -> Result<()> {
         let (env, empty) = match kind {
             CellKind::DualGuaranteed => (&self.dgv, false),
             _ => (&self.gv, gv_empty),
         };
         let vertices = cell.reset(kind, env.center());
-        if !empty {
-            env.polygon(tolerance, vertices);
+        if !empty && !env.polygon(tolerance, MAX_CELL_VERTICES, vertices) {
+            vertices.clear();
+            return Err(Error::InvalidParameter {
+                name: "tolerance".into(),
+                reason: format!(
+                    "{tolerance:e} needs more than {MAX_CELL_VERTICES} vertices for robot {i}'s \
+                     {} cell; use a larger arc tolerance",
+                    if kind == CellKind::DualGuaranteed {
+                        "dgV"
+                    } else {
+                        "gV"
+                    }
+                ),
+            });
         }
+        Ok(())
     }
 
     /// The Voronoi cells of point sites, one per site in input order.
@@ -576,7 +707,7 @@ impl Partitioner {
             return Ok(());
         }
         // Repeated sites: report them. Collinear or nearly coincident ones: plain clipping.
-        check_distinct(sites.iter().copied())?;
+        check_distinct(region, sites.iter().copied())?;
         let tree = point_tree(sites.iter().copied());
         clip_nearest_first(region, sites, &tree, &mut self.clip, out);
         Ok(())
@@ -598,9 +729,11 @@ impl Partitioner {
     /// The guaranteed Voronoi cells, one per disk in input order.
     ///
     /// Each computed cell lies inside the exact gVᵢ and within Hausdorff distance `tolerance` of
-    /// it. A robot whose disk touches or overlaps another's gets an empty cell. Errors:
+    /// it (the tolerance raised to its floor, see the module's robustness rules). A robot
+    /// whose disk touches or overlaps another's gets an empty cell. Errors:
     /// [`Error::EmptyTeam`], [`Error::NonFinite`] / [`Error::NonPositive`] for the tolerance,
-    /// [`Error::OutsideRegion`], [`Error::CoincidentRobots`].
+    /// [`Error::OutsideRegion`], [`Error::CoincidentRobots`], [`Error::InvalidParameter`]
+    /// when a cell would need more than [`MAX_CELL_VERTICES`] vertices.
     pub fn guaranteed_cells(
         &mut self,
         region: &ConvexPolygon,
@@ -624,7 +757,9 @@ impl Partitioner {
     }
 
     /// gV and dgV cells of every robot from one neighbour search per robot, written into
-    /// `gv` and `dgv` (resized to the team, their cells' storage reused).
+    /// `gv` and `dgv` (resized to the team). The cells are built in the workspace's spare
+    /// vectors (the caller's cells of the call before) and swapped in once all are done, so
+    /// vertex storage is reused from call to call.
     ///
     /// On error both vectors are left as they were.
     pub fn guaranteed_and_dual_cells_into(
@@ -648,16 +783,21 @@ impl Partitioner {
         dgv: &mut Vec<Cell>,
     ) -> Result<()> {
         check_team(region, disks.iter().map(Disk::center))?;
-        let tolerance = check_tolerance(tolerance)?;
+        let tolerance = check_tolerance(region, tolerance)?;
         let n = disks.len();
         let r_max = largest_radius(disks);
         let tree = point_tree(disks.iter().map(Disk::center));
+        // The cells are built in the spare vectors (the caller's cells of the call before
+        // last) and swapped in only once all are done: a failed call (a tolerance that needs
+        // too many vertices) leaves the caller's cells as they were.
+        let mut new_gv = std::mem::take(&mut self.spare_gv);
+        let mut new_dgv = std::mem::take(&mut self.spare_dgv);
         let blank = |k| Cell::empty(k, Point2::origin());
         if wanted.gv {
-            gv.resize_with(n, || blank(CellKind::Guaranteed));
+            new_gv.resize_with(n, || blank(CellKind::Guaranteed));
         }
         if wanted.dgv {
-            dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
+            new_dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
         }
         // First range-query radius: about the nearest ring of neighbours (measured best).
         let spacing = (region.area() / n as f64).sqrt();
@@ -670,19 +810,18 @@ impl Partitioner {
             tolerance,
             wanted,
         };
-        #[cfg(feature = "parallel")]
-        if rayon::current_num_threads() > 1 && n >= PARALLEL_MIN_ROBOTS {
-            return job.run_parallel(gv, dgv);
+        let result = job.run(self, &mut new_gv, &mut new_dgv);
+        if result.is_ok() {
+            if wanted.gv {
+                std::mem::swap(gv, &mut new_gv);
+            }
+            if wanted.dgv {
+                std::mem::swap(dgv, &mut new_dgv);
+            }
         }
-        for i in 0..n {
-            job.robot(
-                self,
-                i,
-                wanted.gv.then(|| &mut gv[i]),
-                wanted.dgv.then(|| &mut dgv[i]),
-            )?;
-        }
-        Ok(())
+        self.spare_gv = new_gv;
+        self.spare_dgv = new_dgv;
+        result
     }
 
     /// Robot `i`'s cell of one kind from only the robots that can affect it, found by sorting
@@ -697,7 +836,7 @@ impl Partitioner {
     ) -> Result<Cell> {
         check_index(i, disks.len())?;
         check_team(region, disks.iter().map(Disk::center))?;
-        let tolerance = check_tolerance(tolerance)?;
+        let tolerance = check_tolerance(region, tolerance)?;
         self.sort_by_distance(disks.iter().map(Disk::center), disks[i].center(), i);
         let order = std::mem::take(&mut self.by_distance);
         let wanted = match kind {
@@ -715,7 +854,7 @@ impl Partitioner {
         self.by_distance = order;
         let gv_empty = built?;
         let mut cell = Cell::empty(kind, disks[i].center());
-        self.emit(kind, gv_empty, tolerance, &mut cell);
+        self.emit(kind, gv_empty, tolerance, i, &mut cell)?;
         Ok(cell)
     }
 
@@ -930,8 +1069,9 @@ mod tests {
             let empty = all_pairs(&mut p, region, disks, i, Wanted::BOTH);
             let mut a = Cell::empty(CellKind::Guaranteed, Point2::origin());
             let mut b = Cell::empty(CellKind::DualGuaranteed, Point2::origin());
-            p.emit(CellKind::Guaranteed, empty, tol, &mut a);
-            p.emit(CellKind::DualGuaranteed, false, tol, &mut b);
+            p.emit(CellKind::Guaranteed, empty, tol, i, &mut a).unwrap();
+            p.emit(CellKind::DualGuaranteed, false, tol, i, &mut b)
+                .unwrap();
             assert!((a.area() - gv[i].area()).abs() < 1e-9, "gV {i}");
             assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
             // Same neighbours in the same order: identical cells.
@@ -982,8 +1122,9 @@ mod tests {
             let empty = all_pairs(&mut p, &region, &disks, i, Wanted::BOTH);
             let mut a = Cell::empty(CellKind::Guaranteed, Point2::origin());
             let mut b = Cell::empty(CellKind::DualGuaranteed, Point2::origin());
-            p.emit(CellKind::Guaranteed, empty, tol, &mut a);
-            p.emit(CellKind::DualGuaranteed, false, tol, &mut b);
+            p.emit(CellKind::Guaranteed, empty, tol, i, &mut a).unwrap();
+            p.emit(CellKind::DualGuaranteed, false, tol, i, &mut b)
+                .unwrap();
             assert!((a.area() - gv[i].area()).abs() < 1e-9, "gV {i}");
             assert!((b.area() - dgv[i].area()).abs() < 1e-9, "dgV {i}");
             assert_eq!(a.vertices().len(), gv[i].vertices().len());

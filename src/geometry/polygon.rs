@@ -2,16 +2,21 @@
 
 use nalgebra::{Point2, Vector2};
 
-use parry2d_f64::query::PointQuery;
-
 use super::constraint::Constraint;
-use super::parry_glue::{from_parry, parry_polygon, to_parry};
 use crate::error::{Error, Result, ensure_finite_point};
 
 /// A convex polygon with counter-clockwise vertices, no repeated and no collinear vertices.
 ///
 /// This is the type of the coverage region 𝒮. Construction validates the input, so every
 /// `ConvexPolygon` has at least three vertices, a positive area and turns left at every vertex.
+///
+/// Every test and tolerance is taken relative to the polygon itself, never to the origin of
+/// coordinates: cleaning and convexity are decided in a normalised frame (bounding-box centre
+/// at the origin, largest side 1), areas and centroids are summed relative to that centre,
+/// and the boundary tolerance is a relative $10^{-12}$ of the polygon's size plus the rounding
+/// of its coordinates (a few ulps of the largest one). So a region in UTM coordinates (near
+/// $(5\cdot10^5, 4\cdot10^6)$) behaves as the same region near the origin, to the precision
+/// its coordinates carry.
 ///
 /// ```
 /// use coverage_control::geometry::ConvexPolygon;
@@ -27,47 +32,85 @@ pub struct ConvexPolygon {
     /// Unit inward normal of edge k (vertex k to k + 1), so that distance tests need no
     /// square root or division per call. A function of `vertices`.
     inward_normals: Vec<Vector2<f64>>,
-    /// Length scale for relative tolerances: the largest coordinate magnitude, at least 1.
-    scale: f64,
+    /// The local origin: the centre of the bounding box.
+    origin: Point2<f64>,
+    /// The diagonal of the bounding box: the length scale of relative tolerances.
+    size: f64,
+    /// The rounding of a coordinate: a few ulps of the largest coordinate magnitude.
+    noise: f64,
+    area: f64,
+    centroid: Point2<f64>,
 }
 
-/// Relative tolerance under which three vertices count as collinear.
+/// Relative tolerance under which three vertices count as collinear (in the normalised frame,
+/// where the polygon's largest bounding-box side is 1).
 const COLLINEAR_REL: f64 = 1e-12;
+
+/// Relative distance (normalised frame) under which two consecutive vertices are one.
+const REPEAT_REL: f64 = 1e-14;
+
+/// Relative boundary tolerance of [`ConvexPolygon::contains`].
+const BOUNDARY_REL: f64 = 1e-12;
+
+/// The largest coordinate magnitude accepted for a polygon vertex: squared distances between
+/// points of the region then stay finite.
+pub(crate) const MAX_COORDINATE: f64 = 1e100;
+
+/// The smallest bounding-box diagonal accepted: squared relative tolerances of the region then
+/// stay normal numbers.
+pub(crate) const MIN_SIZE: f64 = 1e-100;
+
+/// A region must be at least this many coordinate roundings wide (else too few significant
+/// digits are left to tell its vertices apart).
+const MIN_SIZE_OVER_NOISE: f64 = 1e4;
+
+/// A coordinate's rounding, in units of its magnitude.
+const NOISE_ULPS: f64 = 8.0 * f64::EPSILON;
 
 impl ConvexPolygon {
     /// Validates and normalises a convex polygon.
     ///
     /// Accepts either orientation (clockwise input is reversed), drops repeated vertices and
-    /// vertices lying on the segment between their neighbours, and rejects the rest:
-    /// [`Error::NonFinite`] for a NaN or infinite coordinate, [`Error::TooFewVertices`] when
-    /// fewer than three usable vertices remain, [`Error::DegenerateRegion`] for zero area and
-    /// [`Error::NonConvex`] for a reflex vertex or a self-overlapping outline.
+    /// vertices lying on the segment between their neighbours (both relative to the
+    /// polygon's size, and to the rounding of its coordinates), and rejects the rest:
+    /// [`Error::NonFinite`] for a NaN or infinite coordinate, [`Error::InvalidParameter`] for
+    /// a coordinate beyond ±1e100, [`Error::TooFewVertices`] when fewer than three usable
+    /// vertices remain, [`Error::DegenerateRegion`] for zero area (or a polygon narrower than
+    /// 1e-100, or than 10⁴ roundings of its coordinates) and [`Error::NonConvex`] for a
+    /// reflex vertex or a self-overlapping outline.
     pub fn new(vertices: Vec<Point2<f64>>) -> Result<Self> {
-        for (i, v) in vertices.iter().enumerate() {
-            ensure_finite_point(format!("vertex {i}"), v)?;
+        check_coordinates(&vertices, "vertex")?;
+        if vertices.is_empty() {
+            return Err(Error::TooFewVertices { count: 0 });
         }
-        let scale = vertices
-            .iter()
-            .map(|v| v.x.abs().max(v.y.abs()))
-            .fold(1.0_f64, f64::max);
-        let eps = COLLINEAR_REL * scale * scale;
+        let frame = Frame::of(&vertices);
+        if frame.size < MIN_SIZE || frame.size < MIN_SIZE_OVER_NOISE * frame.noise {
+            return Err(Error::DegenerateRegion {
+                area: frame.width * frame.height,
+            });
+        }
+        // Relative tolerances in the normalised frame; the rounding of the coordinates, in
+        // that frame, widens them.
+        let noise = frame.noise / frame.side;
+        let repeat = REPEAT_REL + 2.0 * noise;
+        let eps = COLLINEAR_REL + 8.0 * noise;
 
         // Keep the caller's indices alongside, so errors can name them.
         let mut pts: Vec<(usize, Point2<f64>)> = Vec::with_capacity(vertices.len());
         for (i, v) in vertices.iter().enumerate() {
-            if pts
-                .last()
-                .is_none_or(|(_, p)| (v - p).norm() > scale * 1e-14)
-            {
-                pts.push((i, *v));
+            let q = frame.local(v);
+            if pts.last().is_none_or(|(_, p)| (q - p).amax() > repeat) {
+                pts.push((i, q));
             }
         }
-        while pts.len() > 1 && (pts[0].1 - pts[pts.len() - 1].1).norm() <= scale * 1e-14 {
+        while pts.len() > 1 && (pts[0].1 - pts[pts.len() - 1].1).amax() <= repeat {
             pts.pop();
         }
         let area2 = signed_area2(pts.iter().map(|(_, p)| *p));
         if pts.len() >= 3 && area2.abs() <= eps {
-            return Err(Error::DegenerateRegion { area: area2 / 2.0 });
+            return Err(Error::DegenerateRegion {
+                area: area2 / 2.0 * frame.side * frame.side,
+            });
         }
         if area2 < 0.0 {
             pts.reverse();
@@ -111,21 +154,33 @@ impl ConvexPolygon {
         if turning > 3.0 * std::f64::consts::PI {
             return Err(Error::NonConvex { index: pts[0].0 });
         }
-        let vertices: Vec<_> = pts.into_iter().map(|(_, p)| p).collect();
+        // Back to the caller's own coordinates (exactly the input vertices).
+        let vertices: Vec<_> = pts.into_iter().map(|(i, _)| vertices[i]).collect();
         let inward_normals = (0..n)
             .map(|k| {
                 let d = vertices[(k + 1) % n] - vertices[k];
                 Vector2::new(-d.y, d.x) / d.norm()
             })
             .collect();
+        let (area, centroid) = area_and_centroid(&vertices, &frame.centre);
         Ok(Self {
             vertices,
             inward_normals,
-            scale,
+            origin: frame.centre,
+            size: frame.size,
+            noise: frame.noise,
+            area,
+            centroid,
         })
     }
 
-    /// The convex hull of a point cloud (parry2d's hull), validated as by [`new`](Self::new).
+    /// The convex hull of a point cloud, validated as by [`new`](Self::new).
+    ///
+    /// The hull is Andrew's monotone chain with `robust`'s exact orientation test, so it is
+    /// exact for any finite input and never panics; the result then goes through
+    /// [`new`](Self::new). Errors: [`Error::NonFinite`], [`Error::InvalidParameter`] for a
+    /// coordinate beyond ±1e100, [`Error::TooFewVertices`] for fewer than three distinct
+    /// points or points all on one line (exactly), and the errors of [`new`](Self::new).
     ///
     /// ```
     /// use coverage_control::geometry::ConvexPolygon;
@@ -138,12 +193,12 @@ impl ConvexPolygon {
     /// # Ok::<(), coverage_control::Error>(())
     /// ```
     pub fn from_convex_hull(points: &[Point2<f64>]) -> Result<Self> {
-        for (i, p) in points.iter().enumerate() {
-            ensure_finite_point(format!("point {i}"), p)?;
+        check_coordinates(points, "point")?;
+        let hull = convex_hull(points);
+        if hull.len() < 3 {
+            return Err(Error::TooFewVertices { count: hull.len() });
         }
-        let pts: Vec<_> = points.iter().map(to_parry).collect();
-        let hull = parry2d_f64::transformation::convex_hull(&pts);
-        Self::new(hull.into_iter().map(from_parry).collect())
+        Self::new(hull)
     }
 
     /// The axis-aligned rectangle with opposite corners `min` and `max`.
@@ -172,21 +227,29 @@ impl ConvexPolygon {
         &self.vertices
     }
 
-    /// The area, by the shoelace formula A = ½ Σ (xₖ yₖ₊₁ − xₖ₊₁ yₖ).
+    /// The area, by the shoelace formula A = ½ Σ (xₖ yₖ₊₁ − xₖ₊₁ yₖ) about the bounding-box
+    /// centre (so that far from the origin no digits are lost).
     pub fn area(&self) -> f64 {
-        signed_area2(self.vertices.iter().copied()) / 2.0
+        self.area
     }
 
     /// Whether `p` lies inside or on the boundary: left of (or on) every directed edge, within
-    /// a relative $10^{-12}$ of the polygon's size.
+    /// a relative $10^{-12}$ of the polygon's size plus the rounding of its coordinates.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
-        let eps = -1e-12 * self.scale;
+        let eps = -self.tolerance(BOUNDARY_REL);
         self.edge_distances(p).all(|d| d >= eps)
     }
 
-    /// The length scale used for relative tolerances (largest coordinate magnitude, ≥ 1).
+    /// The length scale used for relative tolerances: the bounding box's diagonal.
+    #[cfg(test)]
     pub(crate) fn scale(&self) -> f64 {
-        self.scale
+        self.size
+    }
+
+    /// The absolute tolerance for a relative one: `rel` times the size, plus the rounding
+    /// of the coordinates (a few ulps of the largest one).
+    pub(crate) fn tolerance(&self, rel: f64) -> f64 {
+        rel * self.size + self.noise
     }
 
     /// The smallest distance from `p` to an edge line, positive inside and negative outside.
@@ -202,12 +265,9 @@ impl ConvexPolygon {
             .map(move |(a, n)| (p - a).dot(n))
     }
 
-    /// The centroid $\frac{1}{A}\int q\,dA$ (parry2d's mass properties).
+    /// The centroid $\frac{1}{A}\int q\,dA$ (triangles fanned from the bounding-box centre).
     pub fn centroid(&self) -> Point2<f64> {
-        let pts: Vec<_> = self.vertices.iter().map(to_parry).collect();
-        let (_, com) =
-            parry2d_f64::mass_properties::details::convex_polygon_area_and_center_of_mass(&pts);
-        from_parry(com)
+        self.centroid
     }
 
     /// The diameter: the largest distance between two vertices.
@@ -224,7 +284,12 @@ impl ConvexPolygon {
     }
 
     /// The point of the polygon nearest to `p`: `p` itself when inside, else its projection on
-    /// the boundary (parry2d's point query). Fails with [`Error::NonFinite`] for a bad `p`.
+    /// the boundary. Fails with [`Error::NonFinite`] for a bad `p`.
+    ///
+    /// Closed form, with no squared lengths (so no overflow, for any finite `p`): the foot of
+    /// the perpendicular on the edge whose slab holds `p` and that `p` lies beyond, else the
+    /// vertex whose normal cone holds `p`. The result is in the polygon (to rounding, well
+    /// within the tolerance of [`contains`](Self::contains)).
     ///
     /// Use it to bring an estimated position that noise pushed out of the region back in
     /// before partitioning.
@@ -245,20 +310,70 @@ impl ConvexPolygon {
         if self.signed_distance_inside(p) >= 0.0 {
             return Ok(*p);
         }
-        let shape =
-            parry_polygon(&self.vertices).ok_or(Error::DegenerateRegion { area: self.area() })?;
-        let proj = shape.project_local_point(to_parry(p), true);
-        Ok(from_parry(proj.point))
+        let n = self.vertices.len();
+        for k in 0..n {
+            let (a, b) = (self.vertices[k], self.vertices[(k + 1) % n]);
+            let normal = self.inward_normals[k];
+            let along = Vector2::new(normal.y, -normal.x);
+            let (d, halved) = offset(p, &a);
+            if d.dot(&normal) >= 0.0 {
+                continue;
+            }
+            // p lies beyond edge k: its foot is the nearest point if it falls on the edge.
+            let len = (b - a).norm();
+            let t = d.dot(&along);
+            let len_here = if halved { 0.5 * len } else { len };
+            if t > 0.0 && t < len_here {
+                let t = if halved { 2.0 * t } else { t };
+                return Ok(self.clamp_into(a + along * t));
+            }
+        }
+        // Otherwise a vertex: the one whose normal cone (between the outward normals of its
+        // two edges) holds p.
+        for k in 0..n {
+            let a = self.vertices[k];
+            let e_in = a - self.vertices[(k + n - 1) % n];
+            let e_out = self.vertices[(k + 1) % n] - a;
+            let (d, _) = offset(p, &a);
+            if d.dot(&e_in) >= 0.0 && d.dot(&e_out) <= 0.0 {
+                return Ok(a);
+            }
+        }
+        // Unreachable for a valid polygon; the nearest vertex by a scaled distance otherwise.
+        let far = |v: &Point2<f64>| {
+            let (d, _) = offset(p, v);
+            let m = d.amax();
+            if m == 0.0 { 0.0 } else { m * (d / m).norm() }
+        };
+        Ok(*self
+            .vertices
+            .iter()
+            .min_by(|u, v| far(u).total_cmp(&far(v)))
+            .unwrap_or(&self.vertices[0]))
+    }
+
+    /// `q`, moved onto the polygon if rounding left it just outside.
+    fn clamp_into(&self, q: Point2<f64>) -> Point2<f64> {
+        let mut q = q;
+        for (a, n) in self.vertices.iter().zip(&self.inward_normals) {
+            let s = (q - a).dot(n);
+            if s < 0.0 {
+                q -= n * s;
+            }
+        }
+        q
     }
 
     /// How far a ray from `origin` (in the polygon) along `direction` (any non-zero length)
     /// travels before it leaves: $\min_k h_k / (\hat u\cdot n_k)$ over edges with outward unit
     /// normal $n_k$, distance $h_k$ from the origin, facing the ray.
     ///
-    /// This closed form is exact and is the same one that bounds the cells, which is why it is
-    /// used rather than parry2d's iterative (GJK) ray cast. Errors: [`Error::NonFinite`],
-    /// [`Error::OutsideRegion`] (index 0) for an origin outside, [`Error::InvalidParameter`]
-    /// for a zero direction.
+    /// This closed form is exact and is the same one that bounds the cells. The direction is
+    /// normalised by its largest component first, so any finite non-zero vector (1e-320 or
+    /// 1e300 long) is a direction; the result is finite and at most the polygon's diameter
+    /// (0 for an origin on the boundary, pointing out). Errors: [`Error::NonFinite`],
+    /// [`Error::OutsideRegion`] (index 0) for an origin outside (beyond the tolerance of
+    /// [`contains`](Self::contains)), [`Error::InvalidParameter`] for a zero direction.
     ///
     /// ```
     /// use coverage_control::geometry::ConvexPolygon;
@@ -283,22 +398,141 @@ impl ConvexPolygon {
                 y: origin.y,
             });
         }
-        let len = direction.norm();
-        if len == 0.0 {
+        let m = direction.amax();
+        if m == 0.0 {
             return Err(Error::InvalidParameter {
                 name: "ray direction".into(),
                 reason: "it has zero length".into(),
             });
         }
-        let u = direction / len;
+        let u = direction / m;
+        let u = u / u.norm();
         let n = self.vertices.len();
-        Ok((0..n)
+        let exit = (0..n)
             .map(|k| {
                 Constraint::edge(origin, &self.vertices[k], &self.vertices[(k + 1) % n]).rho(&u)
             })
             .fold(f64::INFINITY, f64::min)
-            .max(0.0))
+            .max(0.0);
+        // A bounded polygon always stops the ray; rounding cannot take it past the diameter.
+        Ok(exit.min(self.diameter()))
     }
+}
+
+/// `p - a`, or `p/2 - a/2` (flagged) when the plain difference would overflow.
+fn offset(p: &Point2<f64>, a: &Point2<f64>) -> (Vector2<f64>, bool) {
+    let d = p - a;
+    if d.amax() <= 1e300 {
+        (d, false)
+    } else {
+        (p.coords * 0.5 - a.coords * 0.5, true)
+    }
+}
+
+/// Checks that every point is finite and within ±[`MAX_COORDINATE`].
+fn check_coordinates(points: &[Point2<f64>], what: &str) -> Result<()> {
+    for (i, v) in points.iter().enumerate() {
+        ensure_finite_point(format!("{what} {i}"), v)?;
+        if v.coords.amax() > MAX_COORDINATE {
+            return Err(Error::InvalidParameter {
+                name: format!("{what} {i}"),
+                reason: format!(
+                    "coordinates ({}, {}) exceed ±{MAX_COORDINATE:e} (use local coordinates)",
+                    v.x, v.y
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A point set's normalised frame: bounding-box centre and largest side.
+struct Frame {
+    centre: Point2<f64>,
+    side: f64,
+    width: f64,
+    height: f64,
+    size: f64,
+    noise: f64,
+}
+
+impl Frame {
+    /// Of a non-empty set of finite points within ±[`MAX_COORDINATE`].
+    fn of(points: &[Point2<f64>]) -> Self {
+        let first = points[0];
+        let (lo, hi) = points
+            .iter()
+            .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+        let (width, height) = (hi.x - lo.x, hi.y - lo.y);
+        let magnitude = lo.coords.amax().max(hi.coords.amax());
+        Self {
+            centre: nalgebra::center(&lo, &hi),
+            side: width.max(height),
+            width,
+            height,
+            size: width.hypot(height),
+            noise: NOISE_ULPS * magnitude,
+        }
+    }
+
+    /// `p` in the frame: relative to the centre, in units of the largest side.
+    fn local(&self, p: &Point2<f64>) -> Point2<f64> {
+        Point2::from((p - self.centre) / self.side)
+    }
+}
+
+/// Area and centroid of a counter-clockwise polygon, by triangles fanned from `origin`.
+fn area_and_centroid(vertices: &[Point2<f64>], origin: &Point2<f64>) -> (f64, Point2<f64>) {
+    let n = vertices.len();
+    let (mut a2, mut mx, mut my) = (0.0, 0.0, 0.0);
+    for k in 0..n {
+        let p = vertices[k] - origin;
+        let q = vertices[(k + 1) % n] - origin;
+        let w = cross(&p, &q);
+        a2 += w;
+        mx += w * (p.x + q.x);
+        my += w * (p.y + q.y);
+    }
+    let centroid = origin + Vector2::new(mx, my) / (3.0 * a2);
+    (a2 / 2.0, centroid)
+}
+
+/// The convex hull of `points`, counter-clockwise, by Andrew's monotone chain with the exact
+/// orientation test: no repeated and no (exactly) collinear vertices.
+fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
+    let mut pts: Vec<Point2<f64>> = points.to_vec();
+    pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    // -0.0 and 0.0 sort apart but are one point.
+    pts.dedup_by(|a, b| a == b);
+    if pts.len() < 3 {
+        return pts;
+    }
+    let turn = |o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>| {
+        robust::orient2d(
+            robust::Coord { x: o.x, y: o.y },
+            robust::Coord { x: a.x, y: a.y },
+            robust::Coord { x: b.x, y: b.y },
+        )
+    };
+    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && turn(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 /// The largest distance between two of `points` (0 for fewer than two): the diameter of
@@ -317,19 +551,21 @@ pub(crate) fn cross(a: &nalgebra::Vector2<f64>, b: &nalgebra::Vector2<f64>) -> f
     a.x * b.y - a.y * b.x
 }
 
-/// Twice the signed area of a closed polygon (positive when counter-clockwise).
+/// Twice the signed area of a closed polygon (positive when counter-clockwise), summed about
+/// its first point so that coordinates far from the origin lose no digits.
 pub(crate) fn signed_area2(points: impl Iterator<Item = Point2<f64>> + Clone) -> f64 {
-    let first = points.clone().next();
+    let mut it = points;
+    let Some(o) = it.next() else {
+        return 0.0;
+    };
     let mut sum = 0.0;
-    let mut prev: Option<Point2<f64>> = None;
-    for p in points {
-        if let Some(q) = prev {
-            sum += q.x * p.y - p.x * q.y;
+    let mut prev: Option<Vector2<f64>> = None;
+    for p in it {
+        let q = p - o;
+        if let Some(r) = prev {
+            sum += cross(&r, &q);
         }
-        prev = Some(p);
-    }
-    if let (Some(last), Some(first)) = (prev, first) {
-        sum += last.x * first.y - first.x * last.y;
+        prev = Some(q);
     }
     sum
 }

@@ -1,16 +1,13 @@
 //! The paper's planner: EKF-SLAM per robot, guaranteed Voronoi cells, momentum descent.
 
-use nalgebra::{Matrix3, Point2, Vector2, Vector3};
+use nalgebra::{Matrix3, Point2, Vector3};
 
-use super::command::steer;
+use super::law::{Share, Shared, law_gradient, shares, steer};
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
-use crate::coverage::{
-    DEFAULT_REL_TOL, Density, Moments, centroid_error_bound_from_masses, expected_cell_cost,
-    mass_with_tolerance, moments_with_tolerance,
-};
+use crate::coverage::{DEFAULT_REL_TOL, Density};
 use crate::error::{Error, Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
@@ -71,7 +68,7 @@ impl Default for GuaranteedCoverageOptions {
 }
 
 impl GuaranteedCoverageOptions {
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         if !(self.confidence > 0.0 && self.confidence < 1.0) {
             return Err(Error::InvalidParameter {
                 name: "confidence".into(),
@@ -210,169 +207,6 @@ impl<D: Density> GuaranteedCoverage<D> {
     }
 }
 
-/// What the per-robot work of a step reads: shared, immutable, so robots can be processed on
-/// any thread.
-struct Shared<'a, D> {
-    region: &'a ConvexPolygon,
-    density: &'a D,
-    options: &'a GuaranteedCoverageOptions,
-    disks: &'a [Disk],
-    /// The team's ordinary Voronoi cells about the disk centres, computed once in a step in
-    /// which some robot's gV cell is empty (its fallback target).
-    voronoi: Option<&'a [Cell]>,
-}
-
-/// One robot's coverage quantities for a step (everything but the momentum update).
-struct Share {
-    bound: f64,
-    expected: f64,
-    centroid: Option<Point2<f64>>,
-    target: Point2<f64>,
-    /// λ times the gradient of the Proposition 1 bound (zero when λ = 0).
-    bound_gradient: Vector2<f64>,
-}
-
-impl<D: Density> Shared<'_, D> {
-    /// Moments of a cell at the planner's accuracy.
-    fn moments(&self, cell: &Cell) -> Result<Moments> {
-        moments_with_tolerance(cell, self.density, self.options.moment_tolerance)
-    }
-
-    /// The mass alone of a cell at the planner's accuracy (what Proposition 1 needs of dgV).
-    fn mass(&self, cell: &Cell) -> Result<f64> {
-        mass_with_tolerance(cell, self.density, self.options.moment_tolerance)
-    }
-
-    /// Robot `i`'s share of step 4 from its cells, position covariance and look-ahead point.
-    fn share(
-        &self,
-        partitioner: &mut Partitioner,
-        i: usize,
-        gv: &Cell,
-        dgv: &Cell,
-        covariance: &nalgebra::Matrix2<f64>,
-    ) -> Result<Share> {
-        let (mg, md) = (self.moments(gv)?, self.mass(dgv)?);
-        let bound = centroid_error_bound_from_masses(mg.mass(), md, dgv.diameter())?;
-        let mean = self.disks[i].center();
-        let expected = expected_cell_cost(&mg, &mean, covariance)?;
-        let centroid = mg.centroid();
-        let target = match centroid {
-            Some(c) => c,
-            None => self.fallback_target(i)?.unwrap_or(mean),
-        };
-        let lambda = self.options.centroid_error_weight;
-        let bound_gradient = if lambda > 0.0 {
-            self.bound_gradient(partitioner, i, bound)? * lambda
-        } else {
-            Vector2::zeros()
-        };
-        Ok(Share {
-            bound,
-            expected,
-            centroid,
-            target,
-            bound_gradient,
-        })
-    }
-
-    /// Where a robot with an empty gV cell heads: the centroid of its ordinary Voronoi cell
-    /// about the disk centres, the best guess of its true cell, whose centroid lies on its own
-    /// side of every neighbour and so moves crowded robots apart.
-    fn fallback_target(&self, i: usize) -> Result<Option<Point2<f64>>> {
-        match self.voronoi.and_then(|cells| cells.get(i)) {
-            Some(cell) => Ok(self.moments(cell)?.centroid()),
-            None => Ok(None),
-        }
-    }
-
-    /// Proposition 1 bound of robot `i` with its centre moved to `centre`, from its own cells.
-    fn bound_at(
-        &self,
-        partitioner: &mut Partitioner,
-        i: usize,
-        centre: Point2<f64>,
-    ) -> Result<f64> {
-        let mut moved = self.disks.to_vec();
-        moved[i] = Disk::new(centre, self.disks[i].radius())?;
-        let tol = self.options.arc_tolerance;
-        let g = partitioner.guaranteed_cell(i, self.region, &moved, tol)?;
-        let d = partitioner.dual_guaranteed_cell(i, self.region, &moved, tol)?;
-        let (mg, md) = (self.mass(&g)?, self.mass(&d)?);
-        centroid_error_bound_from_masses(mg, md, d.diameter())
-    }
-
-    /// Central-difference gradient of the bound in robot `i`'s centre; a side that would leave
-    /// the region falls back to a one-sided difference.
-    fn bound_gradient(
-        &self,
-        partitioner: &mut Partitioner,
-        i: usize,
-        at_centre: f64,
-    ) -> Result<Vector2<f64>> {
-        let h = (self.options.arc_tolerance * 10.0).max(1e-6 * self.region.diameter());
-        let c = self.disks[i].center();
-        let mut g = Vector2::zeros();
-        for axis in 0..2 {
-            let mut e = Vector2::zeros();
-            e[axis] = h;
-            let (plus, minus) = (c + e, c - e);
-            let fp = if self.region.contains(&plus) {
-                Some(self.bound_at(partitioner, i, plus)?)
-            } else {
-                None
-            };
-            let fm = if self.region.contains(&minus) {
-                Some(self.bound_at(partitioner, i, minus)?)
-            } else {
-                None
-            };
-            g[axis] = match (fp, fm) {
-                (Some(p), Some(m)) => (p - m) / (2.0 * h),
-                (Some(p), None) => (p - at_centre) / h,
-                (None, Some(m)) => (at_centre - m) / h,
-                (None, None) => 0.0,
-            };
-        }
-        Ok(g)
-    }
-}
-
-/// Every robot's [`Share`], in robot order: on rayon's threads with the `parallel` feature
-/// (each worker with its own partitioner scratch; in turn on a one-thread pool), else in turn
-/// with the planner's own scratch. Each share is a pure function of the step's cells and
-/// disks, so both give the same bits.
-fn shares<D: Density + MaybeSync>(
-    shared: &Shared<'_, D>,
-    partitioner: &mut Partitioner,
-    gv: &[Cell],
-    dgv: &[Cell],
-    covariances: &[nalgebra::Matrix2<f64>],
-) -> Result<Vec<Share>> {
-    #[cfg(feature = "parallel")]
-    {
-        use rayon::prelude::*;
-        // A one-thread pool gains nothing from the fork-join machinery.
-        if rayon::current_num_threads() == 1 {
-            return (0..gv.len())
-                .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
-                .collect();
-        }
-        (0..gv.len())
-            .into_par_iter()
-            .map_init(Partitioner::new, |p, i| {
-                shared.share(p, i, &gv[i], &dgv[i], &covariances[i])
-            })
-            .collect()
-    }
-    #[cfg(not(feature = "parallel"))]
-    {
-        (0..gv.len())
-            .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
-            .collect()
-    }
-}
-
 impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
     fn name(&self) -> &str {
         "guaranteed Voronoi + momentum (proposed)"
@@ -462,26 +296,26 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
         let shares = shares(&shared, &mut self.partitioner, gv, dgv, &covariances)?;
         let mut out = StepOutput::default();
         for (i, (e, share)) in estimates.iter().zip(shares).enumerate() {
+            let member = &mut self.team.members[e.member];
+            let gradient = law_gradient(&member.descent, disks[i].center(), &share);
             let Share {
                 bound,
                 expected,
                 centroid,
                 target,
-                bound_gradient,
+                ..
             } = share;
-            // With Nesterov momentum the gradient is taken at the look-ahead point.
-            let mean = disks[i].center();
-            let look = self.team.members[e.member].descent.lookahead(&mean);
-            let gradient = look - target + bound_gradient;
-            let member = &mut self.team.members[e.member];
             let command = steer(
-                member,
+                member.id,
+                &mut member.descent,
+                &member.slam.pose(),
                 &self.tracker,
                 &gradient,
                 self.options.arrival_tolerance,
                 input.dt,
             )?;
             out.expected_cost += expected;
+            member.last_command = command.control();
             out.commands.push(command);
             out.reports.push(RobotReport {
                 id: member.id,
@@ -497,6 +331,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 expected_cost: expected,
                 fused: e.fused,
                 gated_out: e.gated_out,
+                missing: e.missing,
             });
         }
         Ok(out)

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::Planner;
-use super::command::steer;
+use super::law::steer;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
@@ -177,13 +177,16 @@ impl<D: Density> Planner for Lloyd<D> {
             let target = centroid.unwrap_or(mean);
             let member = &mut self.team.members[e.member];
             let command = steer(
-                member,
+                member.id,
+                &mut member.descent,
+                &member.slam.pose(),
                 &self.tracker,
                 &(mean - target),
                 self.options.arrival_tolerance,
                 input.dt,
             )?;
             out.expected_cost += cost;
+            member.last_command = command.control();
             out.commands.push(command);
             out.reports.push(RobotReport {
                 id: member.id,
@@ -199,6 +202,7 @@ impl<D: Density> Planner for Lloyd<D> {
                 expected_cost: cost,
                 fused: e.fused,
                 gated_out: e.gated_out,
+                missing: e.missing,
             });
         }
         Ok(out)

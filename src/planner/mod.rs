@@ -9,23 +9,36 @@
 //! ground truth is involved: the same loop runs on real robots and in
 //! [`sim`](crate::sim).
 //!
-//! The team-level planners are a convenience. A robot computing its own share on board uses
-//! the same public pieces: its [`EkfSlam`](crate::estimation::EkfSlam), the disks its
-//! neighbours broadcast, [`guaranteed_cell`](crate::geometry::guaranteed_cell) and
-//! [`dual_guaranteed_cell`](crate::geometry::dual_guaranteed_cell), [`moments`](crate::coverage::moments),
-//! [`MomentumDescent`](crate::control::MomentumDescent) and
-//! [`UnicycleTracker`](crate::control::UnicycleTracker).
+//! A team planner holds every robot's filter in one process. A real team runs one computer
+//! per robot: there each robot runs an [`Agent`], its own planner, on its own odometry and
+//! observations (or an external localisation) and the [`DiskMessage`]s its neighbours
+//! broadcast, late or not at all. The paper's law exists once: the agent and
+//! [`GuaranteedCoverage`] run the same per-robot code, and with every message delivered at
+//! once N agents give the team planner's commands (tested, bit for bit). A silent neighbour's
+//! disk is grown by its speed bound times its age, so the cells keep their guarantee; with a
+//! communication range the cell is limited to what the neighbours heard can certify.
+//! [`transport`](crate::transport) moves the messages (an in-memory bus, or Zenoh).
+//!
+//! A team planner survives a robot missing from a step's input: its filter predicts with the
+//! last command it was sent, its report says `missing`, and it is still commanded.
 
-mod command;
+mod agent;
 mod guaranteed;
+mod law;
 mod lloyd;
+mod message;
 mod step;
 mod team;
 
 use nalgebra::{Matrix3, Vector3};
 
+pub use agent::{
+    Agent, AgentInput, AgentOptions, AgentOutput, AgentReport, Localization, LocalizationInput,
+    NeighbourStatus,
+};
 pub use guaranteed::{GuaranteedCoverage, GuaranteedCoverageOptions};
 pub use lloyd::{Lloyd, LloydOptions};
+pub use message::DiskMessage;
 pub use step::{RobotCommand, RobotId, RobotInput, RobotReport, StepInput, StepOutput};
 
 use crate::error::Result;

@@ -36,7 +36,9 @@ impl RobotInput {
 pub struct StepInput {
     /// The control period that just ended, in seconds (> 0).
     pub dt: f64,
-    /// One entry per robot of the team, each robot exactly once, in any order.
+    /// One entry per robot of the team, each robot at most once, in any order. A robot left
+    /// out is predicted with the last command it was sent and still commanded; its report says
+    /// `missing`.
     pub robots: Vec<RobotInput>,
 }
 
@@ -93,14 +95,19 @@ pub struct RobotReport {
     pub fused: usize,
     /// How many observations were not used: gated out, ignored by id or rejected.
     pub gated_out: usize,
+    /// The robot had no entry in the step's input (a lost message, a late sensor): its filter
+    /// predicted with the last command it was sent as odometry and no observations, so its
+    /// uncertainty grew by its motion model, and it is still commanded from that belief.
+    pub missing: bool,
 }
 
 /// A planner's answer for one step.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepOutput {
-    /// One command per robot, in the order of the input.
+    /// One command per robot: the input's robots in input order, then the robots the input
+    /// left out, in the order they joined the team.
     pub commands: Vec<RobotCommand>,
-    /// One report per robot, in the order of the input.
+    /// One report per robot, in the order of `commands`.
     pub reports: Vec<RobotReport>,
     /// The team's expected coverage cost $\mathcal H(b)$ (the Lloyd baseline reports its
     /// Voronoi cost about the point estimates).

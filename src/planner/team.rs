@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 use super::step::{RobotId, RobotInput, StepInput};
 use crate::control::{MomentumDescent, MomentumGains};
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
-use crate::estimation::{Association, EkfSlam, RangeBearing, SlamOptions, Unicycle};
+use crate::estimation::{Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::{ConvexPolygon, Disk};
 
 /// One robot's own estimator and controller state.
@@ -16,6 +16,9 @@ pub(crate) struct Member {
     pub id: RobotId,
     pub slam: EkfSlam,
     pub descent: MomentumDescent,
+    /// The last command sent, $(v, \omega)$: what a robot missing from a step's input is taken
+    /// to have driven.
+    pub last_command: nalgebra::Vector2<f64>,
 }
 
 /// What the estimation phase of a step produced for one robot.
@@ -25,6 +28,8 @@ pub(crate) struct Estimate {
     pub member: usize,
     pub fused: usize,
     pub gated_out: usize,
+    /// The robot had no entry in the step's input: predicted with its last command.
+    pub missing: bool,
 }
 
 /// The team, in the order robots were added.
@@ -59,7 +64,12 @@ impl Team {
         let slam = EkfSlam::new(pose, covariance, motion.clone(), sensor.clone(), slam)?;
         let descent = MomentumDescent::new(gains)?;
         self.index.insert(id, self.members.len());
-        self.members.push(Member { id, slam, descent });
+        self.members.push(Member {
+            id,
+            slam,
+            descent,
+            last_command: nalgebra::Vector2::zeros(),
+        });
         Ok(())
     }
 
@@ -75,23 +85,22 @@ impl Team {
     }
 
     /// Checks a step's input against the team before anything is changed: `dt` > 0, every
-    /// robot listed once, finite odometry and measurements. Returns member indices in input
-    /// order.
-    pub fn check(&self, input: &StepInput) -> Result<Vec<usize>> {
+    /// robot listed at most once and known, finite odometry and measurements, and no odometry
+    /// that would carry an estimate more than 1,000 region diameters away. Returns, for
+    /// every member, its index and its input's position: first the input's robots in input
+    /// order, then the members the input left out (`None`), in team order.
+    pub fn check(
+        &self,
+        region: &ConvexPolygon,
+        input: &StepInput,
+    ) -> Result<Vec<(usize, Option<usize>)>> {
         ensure_positive("dt", input.dt)?;
         if self.members.is_empty() {
             return Err(Error::EmptyTeam);
         }
-        if input.robots.len() != self.members.len() {
-            return Err(Error::DimensionMismatch {
-                what: "robots in the step input".into(),
-                expected: self.members.len(),
-                got: input.robots.len(),
-            });
-        }
         let mut seen = vec![false; self.members.len()];
-        let mut order = Vec::with_capacity(input.robots.len());
-        for r in &input.robots {
+        let mut order = Vec::with_capacity(self.members.len());
+        for (pos, r) in input.robots.iter().enumerate() {
             let k = *self.index.get(&r.id).ok_or_else(|| unknown_robot(r.id))?;
             if std::mem::replace(&mut seen[k], true) {
                 return Err(Error::InvalidParameter {
@@ -110,8 +119,35 @@ impl Team {
                     ensure_finite(format!("robot {} observation {j} bearing", r.id), z.bearing)?;
                 }
             }
-            order.push(k);
+            // An odometry that would carry the estimate absurdly far (a unit error, a
+            // corrupted message) is refused here, before any filter moves: accepted, it would
+            // leave a diverged filter that fails every later step.
+            let m = &self.members[k];
+            let next = m
+                .slam
+                .motion()
+                .propagate(&m.slam.pose(), &r.odometry, input.dt);
+            let reach = region.diameter() * MAX_REACH;
+            let centre = region.centroid();
+            if !(next.iter().all(|v| v.is_finite())
+                && (next.x - centre.x).abs() <= reach
+                && (next.y - centre.y).abs() <= reach)
+            {
+                return Err(Error::InvalidParameter {
+                    name: format!("robot {} odometry", r.id),
+                    reason: format!(
+                        "({}, {}) over {} s would move the estimate to ({}, {}), more than {MAX_REACH} region diameters away",
+                        r.odometry.x, r.odometry.y, input.dt, next.x, next.y
+                    ),
+                });
+            }
+            order.push((k, Some(pos)));
         }
+        order.extend(
+            (0..self.members.len())
+                .filter(|&k| !seen[k])
+                .map(|k| (k, None)),
+        );
         Ok(order)
     }
 
@@ -124,18 +160,20 @@ impl Team {
     pub fn estimate(
         &mut self,
         input: &StepInput,
-        order: &[usize],
+        order: &[(usize, Option<usize>)],
         use_landmarks: bool,
     ) -> Result<Vec<Estimate>> {
         #[cfg(feature = "parallel")]
         if rayon::current_num_threads() > 1 && order.len() >= PARALLEL_MIN_ROBOTS {
             return self.estimate_parallel(input, order, use_landmarks);
         }
-        input
-            .robots
+        order
             .iter()
-            .zip(order)
-            .map(|(r, &k)| run_filter(&mut self.members[k].slam, r, k, input.dt, use_landmarks))
+            .map(|&(k, pos)| {
+                let r = pos.map(|p| &input.robots[p]);
+                let m = &mut self.members[k];
+                run_filter(&mut m.slam, r, m.last_command, k, input.dt, use_landmarks)
+            })
             .collect()
     }
 
@@ -146,22 +184,27 @@ impl Team {
     fn estimate_parallel(
         &mut self,
         input: &StepInput,
-        order: &[usize],
+        order: &[(usize, Option<usize>)],
         use_landmarks: bool,
     ) -> Result<Vec<Estimate>> {
         use rayon::prelude::*;
-        let mut slot = vec![None; self.members.len()];
-        for (pos, &k) in order.iter().enumerate() {
-            slot[k] = Some(pos);
+        // Where each member stands in `order`, and its input.
+        let mut slot = vec![(0, None); self.members.len()];
+        for (at, &(k, pos)) in order.iter().enumerate() {
+            slot[k] = (at, pos);
         }
         let mut done: Vec<(usize, Result<Estimate>)> = self
             .members
             .par_iter_mut()
             .enumerate()
-            .filter_map(|(k, m)| {
-                let pos = slot[k]?;
-                let r = &input.robots[pos];
-                Some((pos, run_filter(&mut m.slam, r, k, input.dt, use_landmarks)))
+            .map(|(k, m)| {
+                let (at, pos) = slot[k];
+                let r = pos.map(|p| &input.robots[p]);
+                let held = m.last_command;
+                (
+                    at,
+                    run_filter(&mut m.slam, r, held, k, input.dt, use_landmarks),
+                )
             })
             .collect();
         done.sort_unstable_by_key(|&(pos, _)| pos);
@@ -169,18 +212,33 @@ impl Team {
     }
 }
 
+/// How far (in region diameters from its centroid) one step's odometry may carry an estimate.
+const MAX_REACH: f64 = 1e3;
+
 /// Teams smaller than this run their filters in turn even with the `parallel` feature.
 #[cfg(feature = "parallel")]
 const PARALLEL_MIN_ROBOTS: usize = 64;
 
-/// One robot's predict and update for a step: member `k`'s filter with input `r`.
+/// One robot's predict and update for a step: member `k`'s filter with input `r`, or, for a
+/// robot missing from the input, with the last command it was sent (`held`) as odometry and
+/// no observations.
 fn run_filter(
     slam: &mut EkfSlam,
-    r: &RobotInput,
+    r: Option<&RobotInput>,
+    held: nalgebra::Vector2<f64>,
     k: usize,
     dt: f64,
     use_landmarks: bool,
 ) -> Result<Estimate> {
+    let Some(r) = r else {
+        slam.predict(&held, dt)?;
+        return Ok(Estimate {
+            member: k,
+            fused: 0,
+            gated_out: 0,
+            missing: true,
+        });
+    };
     slam.predict(&r.odometry, dt)?;
     let (mut fused, mut gated_out) = (0, 0);
     if use_landmarks && !r.observations.is_empty() {
@@ -197,14 +255,15 @@ fn run_filter(
         member: k,
         fused,
         gated_out,
+        missing: false,
     })
 }
 
 /// What the first half of a step gives either planner.
 pub(crate) struct Prepared {
-    /// One per input robot, in input order.
+    /// One per member: the input's robots in input order, then the missing ones.
     pub estimates: Vec<Estimate>,
-    /// The disks to partition with, in input order.
+    /// The disks to partition with, in the order of `estimates`.
     pub disks: Vec<Disk>,
     /// Whether each disk centre was moved onto the region (or off a coincident one).
     pub moved: Vec<bool>,
@@ -221,7 +280,7 @@ impl Team {
         use_landmarks: bool,
         confidence: Option<f64>,
     ) -> Result<Prepared> {
-        let order = self.check(input)?;
+        let order = self.check(region, input)?;
         let estimates = self.estimate(input, &order, use_landmarks)?;
         let (sites, moved) = partition_sites(
             region,
@@ -248,7 +307,7 @@ fn unknown_robot(id: RobotId) -> Error {
 /// Disk centres for a partition: estimates projected onto the region, and nudged apart where
 /// two coincide (two estimates projected onto the same corner), since the partition needs
 /// distinct sites. Returns the centres and whether each was moved.
-fn partition_sites(
+pub(crate) fn partition_sites(
     region: &ConvexPolygon,
     estimates: impl Iterator<Item = Point2<f64>>,
 ) -> Result<(Vec<Point2<f64>>, Vec<bool>)> {
@@ -277,7 +336,12 @@ fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved:
             .then(sites[a].y.total_cmp(&sites[b].y))
     });
     let centre = region.centroid();
-    let eps = 1e-9 * region.diameter();
+    // Well above the geometry's coincidence rule (1e-12 of the size plus the coordinates'
+    // rounding), even far from the origin.
+    let (lo, hi) = region.bounding_box();
+    let magnitude = lo.x.abs().max(lo.y.abs()).max(hi.x.abs()).max(hi.y.abs());
+    let eps = (1e-9 * region.diameter())
+        .max(4.0 * (1e-12 * region.diameter() + 8.0 * f64::EPSILON * magnitude));
     let original = sites.to_vec();
     let mut run = 0.0;
     for w in 1..order.len() {

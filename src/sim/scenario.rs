@@ -11,10 +11,15 @@ use super::{History, World, run};
 use crate::control::{MomentumGains, TrackerLimits};
 use crate::coverage::{Density, Gaussian, GaussianMixture, Uniform};
 use crate::error::{Error, Result};
-use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
+use crate::estimation::{EkfSlam, RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::ConvexPolygon;
-use crate::planner::{GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions, Planner};
+use crate::planner::{
+    Agent, AgentOptions, GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions,
+    Localization, Planner,
+};
 
+/// A robot's id and initial belief (pose mean, covariance).
+type Belief = (u32, Vector3<f64>, Matrix3<f64>);
 /// A density that a scenario can name, boxed so scenarios of any density share one type.
 pub type BoxedDensity = Box<dyn Density + Send + Sync>;
 
@@ -356,10 +361,56 @@ impl Scenario {
         })
     }
 
-    /// Checks every value, naming the first field that is wrong.
+    /// The most robots a scenario may have.
+    pub const MAX_ROBOTS: usize = 1_000_000;
+    /// The most landmarks a scenario may have.
+    pub const MAX_LANDMARKS: usize = 1_000_000;
+    /// The most steps a scenario may run.
+    pub const MAX_STEPS: usize = 100_000_000;
+    /// The most robots × steps a scenario's history may hold (a few hundred bytes each).
+    pub const MAX_ROBOT_STEPS: usize = 200_000_000;
+
+    /// Checks every value, naming the first field that is wrong. Counts are bounded so that
+    /// no file can make the simulator allocate without bound: at most
+    /// [`MAX_ROBOTS`](Self::MAX_ROBOTS) robots, [`MAX_LANDMARKS`](Self::MAX_LANDMARKS)
+    /// landmarks, [`MAX_STEPS`](Self::MAX_STEPS) steps and
+    /// [`MAX_ROBOT_STEPS`](Self::MAX_ROBOT_STEPS) robots × steps (the history's size).
     pub fn validate(&self) -> Result<()> {
         if self.steps == 0 {
             return Err(field("steps", "must be at least 1"));
+        }
+        let robots = self
+            .robots
+            .poses
+            .as_ref()
+            .map_or(self.robots.count, Vec::len);
+        let landmarks = self
+            .landmarks
+            .positions
+            .as_ref()
+            .map_or(self.landmarks.count, Vec::len);
+        for (name, value, limit) in [
+            ("robots.count", robots, Self::MAX_ROBOTS),
+            ("landmarks.count", landmarks, Self::MAX_LANDMARKS),
+            ("steps", self.steps, Self::MAX_STEPS),
+        ] {
+            if value > limit {
+                return Err(field(
+                    name,
+                    format!("{value} is more than the limit {limit}"),
+                ));
+            }
+        }
+        if robots.saturating_mul(self.steps) > Self::MAX_ROBOT_STEPS {
+            return Err(field(
+                "steps",
+                format!(
+                    "{} robots × {} steps is more than the history limit of {} robot-steps",
+                    robots,
+                    self.steps,
+                    Self::MAX_ROBOT_STEPS
+                ),
+            ));
         }
         positive("dt", self.dt)?;
         self.region()?;
@@ -584,18 +635,56 @@ impl Scenario {
     /// Adds the team to a planner: each robot's initial estimate is its true pose plus a draw
     /// from the initial belief, with that belief's covariance.
     pub fn add_team<P: Planner + ?Sized>(&self, planner: &mut P) -> Result<()> {
+        for (id, pose, cov) in self.initial_beliefs()? {
+            planner.add_robot(id, pose, cov)?;
+        }
+        Ok(())
+    }
+
+    /// Each robot's initial belief (id, pose mean, covariance): its true pose plus a draw from the initial belief, with
+    /// that belief's covariance (what [`add_team`](Self::add_team) adds).
+    fn initial_beliefs(&self) -> Result<Vec<Belief>> {
         let s = self.robots.initial_std;
         let cov = Matrix3::from_diagonal(&Vector3::new(s[0] * s[0], s[1] * s[1], s[2] * s[2]));
         let mut rng = self.layout_rng(3);
+        let mut out = Vec::new();
         for (id, truth) in self.initial_poses()?.into_iter().enumerate() {
             let noise = Vector3::new(
                 s[0] * standard_normal(&mut rng),
                 s[1] * standard_normal(&mut rng),
                 s[2] * standard_normal(&mut rng),
             );
-            planner.add_robot(id as u32, truth + noise, cov)?;
+            out.push((id as u32, truth + noise, cov));
         }
-        Ok(())
+        Ok(out)
+    }
+
+    /// One on-board [`Agent`] per robot, with the settings and initial beliefs of
+    /// [`guaranteed_planner`](Self::guaranteed_planner): the team as separate robots.
+    pub fn agents(&self, options: AgentOptions) -> Result<Vec<Agent<BoxedDensity>>> {
+        let options = AgentOptions {
+            coverage: self.guaranteed_options(),
+            ..options
+        };
+        self.initial_beliefs()?
+            .into_iter()
+            .map(|(id, pose, cov)| {
+                let slam = EkfSlam::new(
+                    pose,
+                    cov,
+                    self.motion()?,
+                    self.sensor()?,
+                    options.coverage.slam,
+                )?;
+                Agent::new(
+                    id,
+                    self.region()?,
+                    self.density()?,
+                    Localization::Slam(Box::new(slam)),
+                    options.clone(),
+                )
+            })
+            .collect()
     }
 
     /// What every planner is built from: region, density, motion and sensor models.
@@ -610,8 +699,17 @@ impl Scenario {
 
     /// The paper's planner with this scenario's settings, team added.
     pub fn guaranteed_planner(&self) -> Result<GuaranteedCoverage<BoxedDensity>> {
+        let options = self.guaranteed_options();
+        let (region, density, motion, sensor) = self.planner_parts()?;
+        let mut planner = GuaranteedCoverage::new(region, density, motion, sensor, options)?;
+        self.add_team(&mut planner)?;
+        Ok(planner)
+    }
+
+    /// The paper's planner's settings in this scenario.
+    fn guaranteed_options(&self) -> GuaranteedCoverageOptions {
         let p = &self.planner;
-        let options = GuaranteedCoverageOptions {
+        GuaranteedCoverageOptions {
             confidence: p.confidence,
             arc_tolerance: p.arc_tolerance,
             gains: MomentumGains {
@@ -626,11 +724,7 @@ impl Scenario {
             centroid_error_weight: p.centroid_error_weight,
             slam: self.slam_options(),
             ..GuaranteedCoverageOptions::default()
-        };
-        let (region, density, motion, sensor) = self.planner_parts()?;
-        let mut planner = GuaranteedCoverage::new(region, density, motion, sensor, options)?;
-        self.add_team(&mut planner)?;
-        Ok(planner)
+        }
     }
 
     /// The Lloyd baseline with this scenario's settings (gain = `planner.step_size`), team
@@ -670,4 +764,27 @@ impl Scenario {
 
 fn standard_normal(rng: &mut StdRng) -> f64 {
     rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_are_bounded_before_anything_is_allocated() {
+        for text in [
+            "[robots]\ncount = 100000000000\n",
+            "[landmarks]\ncount = 100000000000\n",
+            "steps = 100000000000\n",
+            "steps = 1000000\n[robots]\ncount = 1000\n",
+        ] {
+            let e = Scenario::from_toml_str(text).unwrap_err().to_string();
+            assert!(e.contains("limit"), "{text:?}: {e}");
+        }
+        // At the limits' scale the checks pass (nothing is built).
+        let mut s = Scenario::paper();
+        s.robots.count = 100_000;
+        s.steps = 2_000;
+        assert!(s.robots.count * s.steps <= Scenario::MAX_ROBOT_STEPS);
+    }
 }

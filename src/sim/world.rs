@@ -191,7 +191,9 @@ impl World {
     /// commanded control), in the order of the commands.
     ///
     /// Every robot must get exactly one command. The true control is the command plus noise;
-    /// a robot that would leave the region stops at its boundary. On error nothing moves.
+    /// a robot that would leave the region stops at its boundary. On error nothing moves and
+    /// the random numbers are not advanced: the next call behaves as if this one never
+    /// happened.
     pub fn advance(&mut self, commands: &[RobotCommand], dt: f64) -> Result<Vec<Vector2<f64>>> {
         ensure_positive("dt", dt)?;
         if commands.len() != self.ids.len() {
@@ -222,19 +224,57 @@ impl World {
             }
             targets.push(target);
         }
-        let mut odometry = Vec::with_capacity(commands.len());
-        for (c, k) in commands.iter().zip(targets) {
+        // Before any noise is drawn: every robot's next pose must stay finite for its command
+        // and for the command moved by 64 standard deviations of the control noise either way
+        // (a normal draw beyond that has probability below 1e-800), so that the loop below,
+        // which draws, cannot fail half-way and leave some robots moved and the stream
+        // advanced.
+        let spread = {
+            let q = self.motion.control_noise();
+            Vector2::new(q.m11.max(0.0).sqrt(), q.m22.max(0.0).sqrt()) * 64.0
+        };
+        for (c, &k) in commands.iter().zip(&targets) {
             let u = c.control();
-            let applied = self.motion.sample_control(&u, &mut self.rng);
+            for du in [
+                Vector2::zeros(),
+                spread,
+                -spread,
+                Vector2::new(spread.x, -spread.y),
+                Vector2::new(-spread.x, spread.y),
+            ] {
+                let next = self.motion.propagate(&self.poses[k], &(u + du), dt);
+                if !next.iter().all(|v| v.is_finite()) {
+                    return Err(Error::NonFinite {
+                        what: format!("robot {} next pose (command too large for dt {dt})", c.id),
+                        value: f64::INFINITY,
+                    });
+                }
+            }
+        }
+        let mut rng = &mut self.rng;
+        let mut odometry = Vec::with_capacity(commands.len());
+        let mut next_poses = Vec::with_capacity(commands.len());
+        for (c, &k) in commands.iter().zip(&targets) {
+            let u = c.control();
+            let applied = self.motion.sample_control(&u, &mut rng);
             let mut next = self.motion.propagate(&self.poses[k], &applied, dt);
+            if !next.iter().all(|v| v.is_finite()) {
+                return Err(Error::NonFinite {
+                    what: format!("robot {} next pose", c.id),
+                    value: f64::NAN,
+                });
+            }
             let p = Point2::new(next.x, next.y);
             if !self.region.contains(&p) {
                 let q = self.region.project(&p)?;
                 next.x = q.x;
                 next.y = q.y;
             }
-            self.poses[k] = next;
+            next_poses.push(next);
             odometry.push(u);
+        }
+        for (k, next) in targets.into_iter().zip(next_poses) {
+            self.poses[k] = next;
         }
         Ok(odometry)
     }
@@ -244,6 +284,46 @@ impl World {
 mod tests {
     use super::*;
     use nalgebra::Matrix2;
+
+    #[test]
+    fn a_failed_advance_moves_nothing_and_draws_nothing() {
+        let mut noisy = World::new(
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0)).unwrap(),
+            Vec::new(),
+            Unicycle::new(Matrix2::identity() * 1e-2).unwrap(),
+            RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU).unwrap(),
+            5,
+        )
+        .unwrap();
+        noisy.add_robot(1, Vector3::new(2.0, 2.0, 0.0)).unwrap();
+        noisy.add_robot(2, Vector3::new(6.0, 6.0, 0.0)).unwrap();
+        let mut twin = World::new(
+            ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0)).unwrap(),
+            Vec::new(),
+            Unicycle::new(Matrix2::identity() * 1e-2).unwrap(),
+            RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU).unwrap(),
+            5,
+        )
+        .unwrap();
+        twin.add_robot(1, Vector3::new(2.0, 2.0, 0.0)).unwrap();
+        twin.add_robot(2, Vector3::new(6.0, 6.0, 0.0)).unwrap();
+        let cmd = |id, v: f64| RobotCommand {
+            id,
+            linear: v,
+            angular: 0.1,
+            velocity: nalgebra::Vector2::zeros(),
+        };
+        // The second robot's command overflows its pose; the first must not move either.
+        let before = noisy.poses().to_vec();
+        assert!(noisy.advance(&[cmd(1, 0.5), cmd(2, 1e308)], 10.0).is_err());
+        assert_eq!(noisy.poses(), &before[..]);
+        let good = [cmd(1, 0.5), cmd(2, 0.3)];
+        assert_eq!(
+            noisy.advance(&good, 0.1).unwrap(),
+            twin.advance(&good, 0.1).unwrap()
+        );
+        assert_eq!(noisy.poses(), twin.poses());
+    }
 
     fn world() -> World {
         let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))
