@@ -286,3 +286,76 @@ fn bad_input_is_rejected_before_any_state_changes() {
     // The spoiled planner behaves exactly as one that never saw the bad input.
     assert_eq!(spoiled.step(&good).unwrap(), clean.step(&good).unwrap());
 }
+
+#[test]
+fn a_step_that_fails_on_the_density_changes_nothing() {
+    use coverage_control::coverage::from_fn;
+    use coverage_control::planner::{GuaranteedCoverage, GuaranteedCoverageOptions};
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    let s = short_paper(1);
+    let fail = Arc::new(AtomicBool::new(false));
+    let switch = fail.clone();
+    let density = from_fn(move |q: &nalgebra::Point2<f64>| {
+        if switch.load(Ordering::Relaxed) {
+            f64::NAN
+        } else {
+            (-((q.x - 2.0).powi(2) + (q.y - 2.0).powi(2)) / 25.0).exp()
+        }
+    });
+    let twin_density = from_fn(|q: &nalgebra::Point2<f64>| {
+        (-((q.x - 2.0).powi(2) + (q.y - 2.0).powi(2)) / 25.0).exp()
+    });
+    let options = GuaranteedCoverageOptions {
+        moment_tolerance: 1e-6,
+        ..GuaranteedCoverageOptions::default()
+    };
+    let make = |d| {
+        GuaranteedCoverage::new(
+            s.region().unwrap(),
+            d,
+            s.motion().unwrap(),
+            s.sensor().unwrap(),
+            options.clone(),
+        )
+    };
+    let mut flaky = make(density).unwrap();
+    let mut twin = GuaranteedCoverage::new(
+        s.region().unwrap(),
+        twin_density,
+        s.motion().unwrap(),
+        s.sensor().unwrap(),
+        options.clone(),
+    )
+    .unwrap();
+    for p in [
+        &mut flaky as &mut dyn Planner,
+        &mut twin as &mut dyn Planner,
+    ] {
+        p.add_robot(0, Vector3::new(8.0, 8.0, 0.0), Matrix3::identity() * 1e-3)
+            .unwrap();
+        p.add_robot(1, Vector3::new(6.0, 9.0, 1.0), Matrix3::identity() * 1e-3)
+            .unwrap();
+        p.add_robot(2, Vector3::new(3.0, 7.0, 2.0), Matrix3::identity() * 1e-3)
+            .unwrap();
+    }
+    let input = StepInput {
+        dt: 0.1,
+        robots: (0..3)
+            .map(|id| RobotInput {
+                id,
+                odometry: Vector2::new(0.3, 0.1),
+                observations: vec![Observation::new(2.0, 0.3, id as usize)],
+            })
+            .collect(),
+    };
+    assert_eq!(flaky.step(&input).unwrap(), twin.step(&input).unwrap());
+    fail.store(true, Ordering::Relaxed);
+    assert!(flaky.step(&input).is_err());
+    fail.store(false, Ordering::Relaxed);
+    // The failed step left no trace: filters (landmarks included), momentum and commands.
+    for _ in 0..2 {
+        assert_eq!(flaky.step(&input).unwrap(), twin.step(&input).unwrap());
+    }
+}

@@ -91,6 +91,19 @@ pub struct EkfSlam<M = Unicycle, O = RangeBearing> {
     monitor: InnovationMonitor,
 }
 
+/// A copy of an [`EkfSlam`]'s live state, to undo a step that failed later on.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Snapshot {
+    n: usize,
+    landmarks: usize,
+    mean: Vec<f64>,
+    cov: Vec<f64>,
+    predicted_pose: Vector3<f64>,
+    time: Option<f64>,
+    held_control: Vector2<f64>,
+    monitor: InnovationMonitor,
+}
+
 /// Everything about one measurement–landmark pair that the gate and the update need.
 struct Innovation {
     nu: Vector2<f64>,
@@ -803,6 +816,47 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             self.index_of_id.insert(id, k);
         }
         k
+    }
+
+    /// Copies the live state into `snapshot` (its buffers are reused: no allocation once they
+    /// are large enough), so that [`restore`](Self::restore) can undo what follows.
+    pub(crate) fn save(&self, snapshot: &mut Snapshot) {
+        let n = self.n;
+        snapshot.n = n;
+        snapshot.landmarks = self.ids.len();
+        snapshot.mean.clear();
+        snapshot.mean.extend_from_slice(&self.mean.as_slice()[..n]);
+        snapshot.cov.clear();
+        let data = self.cov.as_slice();
+        for j in 0..n {
+            snapshot
+                .cov
+                .extend_from_slice(&data[j * self.cap..j * self.cap + n]);
+        }
+        snapshot.predicted_pose = self.predicted_pose;
+        snapshot.time = self.time;
+        snapshot.held_control = self.held_control;
+        snapshot.monitor.clone_from(&self.monitor);
+    }
+
+    /// Puts back the state [`save`](Self::save) copied; landmarks added since are dropped.
+    pub(crate) fn restore(&mut self, snapshot: &Snapshot) {
+        let n = snapshot.n;
+        self.mean.as_mut_slice()[..n].copy_from_slice(&snapshot.mean);
+        let cap = self.cap;
+        let data = self.cov.as_mut_slice();
+        for (j, col) in snapshot.cov.chunks_exact(n).enumerate() {
+            data[j * cap..j * cap + n].copy_from_slice(col);
+        }
+        self.n = n;
+        for id in self.ids.drain(snapshot.landmarks..).flatten() {
+            self.index_of_id.remove(&id);
+        }
+        self.first_estimates.truncate(snapshot.landmarks);
+        self.predicted_pose = snapshot.predicted_pose;
+        self.time = snapshot.time;
+        self.held_control = snapshot.held_control;
+        self.monitor.clone_from(&snapshot.monitor);
     }
 
     /// Makes room for a state of length `len` (capacity doubles).

@@ -66,6 +66,7 @@ pub use association::{Advance, Association, AssociationMode, Rejection, UpdateRe
 pub use calibration::InnovationMonitor;
 pub use disk::{chi_squared_2_quantile, uncertainty_radius};
 pub use ekf_slam::EkfSlam;
+pub(crate) use ekf_slam::Snapshot;
 pub use motion::{MotionModel, NoiseTimeBase, Unicycle, UnicycleMode};
 pub use nees::{pose_error, pose_nees, position_nees};
 pub use noise_fit::{

@@ -260,6 +260,11 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
             partitioned.and_then(|()| self.plan(input, &estimates, &disks, &moved, &gv, &dgv));
         self.gv = gv;
         self.dgv = dgv;
+        if result.is_err() {
+            // All or nothing: a failure after the filters ran (a density that returns NaN)
+            // puts every filter and momentum back.
+            self.team.rollback();
+        }
         result
     }
 }

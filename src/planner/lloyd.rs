@@ -166,6 +166,24 @@ impl<D: Density> Planner for Lloyd<D> {
         } = self
             .team
             .prepare(&self.region, input, self.options.use_landmarks, None)?;
+        let result = self.plan(input, &estimates, &disks, &moved);
+        if result.is_err() {
+            // All or nothing: a failure after the filters ran puts them back.
+            self.team.rollback();
+        }
+        result
+    }
+}
+
+impl<D: Density> Lloyd<D> {
+    /// Cells, moments and commands, once the filters have run.
+    fn plan(
+        &mut self,
+        input: &StepInput,
+        estimates: &[super::team::Estimate],
+        disks: &[Disk],
+        moved: &[bool],
+    ) -> Result<StepOutput> {
         let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
         let cells = self.partitioner.voronoi_cells(&self.region, &sites)?;
         let mut out = StepOutput::default();

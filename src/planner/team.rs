@@ -7,7 +7,9 @@ use nalgebra::{Matrix3, Point2, Vector3};
 use super::step::{RobotId, RobotInput, StepInput};
 use crate::control::{MomentumDescent, MomentumGains};
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
-use crate::estimation::{Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Unicycle};
+use crate::estimation::{
+    Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Snapshot, Unicycle,
+};
 use crate::geometry::{ConvexPolygon, Disk};
 
 /// One robot's own estimator and controller state.
@@ -19,6 +21,16 @@ pub(crate) struct Member {
     /// The last command sent, $(v, \omega)$: what a robot missing from a step's input is taken
     /// to have driven.
     pub last_command: nalgebra::Vector2<f64>,
+    /// The state before the current step, to undo it if the step fails.
+    saved: Saved,
+}
+
+/// A member's state before a step.
+#[derive(Debug, Clone, Default)]
+struct Saved {
+    slam: Snapshot,
+    descent: Option<MomentumDescent>,
+    last_command: nalgebra::Vector2<f64>,
 }
 
 /// What the estimation phase of a step produced for one robot.
@@ -69,6 +81,7 @@ impl Team {
             slam,
             descent,
             last_command: nalgebra::Vector2::zeros(),
+            saved: Saved::default(),
         });
         Ok(())
     }
@@ -281,19 +294,51 @@ impl Team {
         confidence: Option<f64>,
     ) -> Result<Prepared> {
         let order = self.check(region, input)?;
-        let estimates = self.estimate(input, &order, use_landmarks)?;
-        let (sites, moved) = partition_sites(
-            region,
-            estimates
-                .iter()
-                .map(|e| self.members[e.member].slam.position()),
-        )?;
-        let disks = disks(self, &estimates, &sites, confidence)?;
-        Ok(Prepared {
-            estimates,
-            disks,
-            moved,
-        })
+        self.save();
+        let prepared = self
+            .estimate(input, &order, use_landmarks)
+            .and_then(|estimates| {
+                let (sites, moved) = partition_sites(
+                    region,
+                    estimates
+                        .iter()
+                        .map(|e| self.members[e.member].slam.position()),
+                )?;
+                let disks = disks(self, &estimates, &sites, confidence)?;
+                Ok(Prepared {
+                    estimates,
+                    disks,
+                    moved,
+                })
+            });
+        if prepared.is_err() {
+            self.rollback();
+        }
+        prepared
+    }
+
+    /// Copies every member's filter, momentum and last command, so that a step that fails
+    /// later can be undone ([`rollback`](Self::rollback)): the step is all or nothing.
+    fn save(&mut self) {
+        for m in &mut self.members {
+            m.slam.save(&mut m.saved.slam);
+            match &mut m.saved.descent {
+                Some(d) => d.clone_from(&m.descent),
+                None => m.saved.descent = Some(m.descent.clone()),
+            }
+            m.saved.last_command = m.last_command;
+        }
+    }
+
+    /// Puts every member back as [`save`](Self::save) found it.
+    pub fn rollback(&mut self) {
+        for m in &mut self.members {
+            m.slam.restore(&m.saved.slam);
+            if let Some(d) = &m.saved.descent {
+                m.descent.clone_from(d);
+            }
+            m.last_command = m.saved.last_command;
+        }
     }
 }
 
