@@ -8,7 +8,7 @@
 //!
 //! Robots at positions $p_1, \dots, p_n$ in a convex region $\mathcal S$ should minimise the
 //! coverage cost
-//! $$\mathcal H(P, W) = \sum_i \int_{W_i} \|q - p_i\|^2 \varphi(q)\,dq,$$
+//! $$\mathcal H(P, W) = \sum_i \int_{W_i} \Vert q - p_i\Vert ^2 \varphi(q)\thinspace dq,$$
 //! where $\varphi \ge 0$ weighs where coverage matters and $W_i$ is robot $i$'s share. With
 //! exact positions the best shares are the Voronoi cells $V_i$ and each robot should sit at
 //! its cell's centroid (Lloyd's method). Here a robot only has a belief
@@ -18,17 +18,17 @@
 //!
 //! 1. [`estimation`]: each robot runs [`EkfSlam`] on odometry and range-bearing landmark
 //!    measurements; its belief gives an uncertainty disk $D_i = (\mu_i, r_i)$ with
-//!    $r_i = \sqrt{\chi^2_2(p)\,\lambda_{\max}(\Sigma_i)}$, holding the true position with
+//!    $r_i = \sqrt{\chi^2_2(p)\thinspace \lambda_{\max}(\Sigma_i)}$, holding the true position with
 //!    probability at least $p$.
 //! 2. [`geometry`]: from the disks, the guaranteed cell
-//!    $gV_i = \{q : \max_{x \in D_i}\|q - x\| \le \min_{y \in D_j}\|q - y\|\ \forall j\}$
+//!    $gV_i = \lbrace q : \max_{x \in D_i}\Vert q - x\Vert  \le \min_{y \in D_j}\Vert q - y\Vert \ \forall j\rbrace $
 //!    (surely closest to $i$) and the dual-guaranteed cell $dgV_i$ (possibly closest), so that
 //!    $gV_i \subseteq V_i \subseteq dgV_i$ for any true positions in the disks. Their boundaries
 //!    are hyperbola branches, sampled conservatively to a chord tolerance.
 //! 3. [`coverage`]: moments of the cells under $\varphi$, the centroid $c_{gV_i}$, the expected
-//!    cost $\mathcal H(b) = \sum_i \int_{gV_i}\|q-\mu_i\|^2\varphi + \operatorname{tr}(\Sigma_i)\,m_{gV_i}$,
+//!    cost $\mathcal H(b) = \sum_i \int_{gV_i}\Vert q-\mu_i\Vert ^2\varphi + \operatorname{tr}(\Sigma_i)\thinspace m_{gV_i}$,
 //!    and Proposition 1:
-//!    $\|c_{V_i} - c_{gV_i}\| \le d_m(dgV_i)\,(1 - m_{gV_i}/m_{dgV_i})$, a computable bound on
+//!    $\Vert c_{V_i} - c_{gV_i}\Vert  \le d_m(dgV_i)\thinspace (1 - m_{gV_i}/m_{dgV_i})$, a computable bound on
 //!    how far the unknown true centroid can be.
 //! 4. [`control`]: [`MomentumDescent`] on the gradient
 //!    $2 m_{gV_i}(\mu_i - c_{gV_i})$, and a unicycle tracker producing $(v, \omega)$.
@@ -90,6 +90,8 @@
 //! disk is grown by its speed bound, so the cells keep their guarantee (docs/robots.md).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
+// docs.rs builds with `--cfg docsrs` on nightly: feature-gated items then carry their badge.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 mod angle;
 mod error;
@@ -108,6 +110,9 @@ pub use coverage::{Density, Moments, moments};
 pub use error::{Error, Result};
 pub use estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
 pub use geometry::{Cell, CellKind, ConvexPolygon, Disk, Partitioner};
+/// The linear-algebra crate of the whole public API, re-exported so that users need not match
+/// its version: `use coverage_control::nalgebra::{Point2, Vector2};`.
+pub use nalgebra;
 pub use planner::{GuaranteedCoverage, Lloyd, Planner, RobotInput, StepInput, StepOutput};
 
 // Compile and run the code samples of the README and the guide with the doctests.

@@ -40,7 +40,7 @@ impl Default for TrackerLimits {
 ///
 /// With heading error $e = \operatorname{wrap}(\operatorname{atan2}(u_y, u_x) - \theta)$,
 /// $$v = \operatorname{sat}_{v_{max}}(|u| \cos e),\qquad
-///   \omega = \operatorname{sat}_{\omega_{max}}(k\, e),$$
+///   \omega = \operatorname{sat}_{\omega_{max}}(k\thinspace  e),$$
 /// so the robot drives at the speed of $u$ projected on its heading and turns toward $u$; a
 /// forward-only robot gets $v = 0$ while the target lies behind it. With `allow_reverse` a
 /// target behind is tracked backwards (the error is taken to the reversed heading).

@@ -6,7 +6,7 @@ use super::moments::Moments;
 use super::region::StarShaped;
 use crate::error::{Result, ensure_non_negative};
 
-/// The Proposition 1 bound $d_m(W)\,(1 - m_U/m_W)$ from the masses of the inner region U
+/// The Proposition 1 bound $d_m(W)\thinspace (1 - m_U/m_W)$ from the masses of the inner region U
 /// and the outer region W, and W's diameter $d_m(W)$ (that of its convex hull).
 ///
 /// For any region V with U ⊆ V ⊆ W and the same density,

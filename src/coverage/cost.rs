@@ -41,7 +41,7 @@ fn check_covariance(index: usize, s: &Matrix2<f64>) -> Result<()> {
     }
 }
 
-/// One cell's expected cost $\int_W |q-\mu|^2\varphi + \operatorname{tr}(\Sigma)\,m_W$ from its
+/// One cell's expected cost $\int_W |q-\mu|^2\varphi + \operatorname{tr}(\Sigma)\thinspace m_W$ from its
 /// precomputed moments: the expectation of $\int_W|q-p|^2\varphi$ over p ~ N(μ, Σ), since
 /// $\mathbb E|q-p|^2 = |q-\mu|^2 + \operatorname{tr}\Sigma$.
 ///
@@ -69,7 +69,7 @@ pub fn expected_cost_gradient_from_moments(moments: &Moments, mean: &Point2<f64>
     }
 }
 
-/// The coverage cost $\mathcal H(P, W) = \sum_i \int_{W_i} |q - p_i|^2\varphi(q)\,dq$ of cells
+/// The coverage cost $\mathcal H(P, W) = \sum_i \int_{W_i} |q - p_i|^2\varphi(q)\thinspace dq$ of cells
 /// `cells[i]` served from `points[i]`.
 ///
 /// Fails with [`Error::DimensionMismatch`] when the slices differ in length,
@@ -103,7 +103,7 @@ where
 }
 
 /// The expected coverage cost under Gaussian beliefs pᵢ ~ N(μᵢ, Σᵢ) over guaranteed cells:
-/// $\mathcal H(b) = \sum_i \big[\int_{gV_i} |q - \mu_i|^2\varphi + \operatorname{tr}(\Sigma_i)\, m_{gV_i}\big]$.
+/// $\mathcal H(b) = \sum_i \big[\int_{gV_i} |q - \mu_i|^2\varphi + \operatorname{tr}(\Sigma_i)\thinspace  m_{gV_i}\big]$.
 ///
 /// Fails with [`Error::DimensionMismatch`] when the slices differ in length, as
 /// [`expected_cell_cost`] for a bad mean or covariance, and as [`moments`] otherwise.

@@ -6,9 +6,9 @@
 //! $b = (r - 1/r)/2$) with $|f| \le M_r$ there, the Chebyshev coefficients obey
 //! $|a_k| \le 2M_r r^{-k}$ and each $T_k$ with $k > D$ costs the rule at most
 //! $|\int T_k| + \sum_i w_i|T_k(x_i)| \le 2 + 2/(k^2 - 1)$, so
-//! $$\Big|\int_{-1}^{1} f - \sum_i w_i f(x_i)\Big| \le 4.05\,M_r\,\frac{r^{-(D+1)}}{1 - 1/r}\quad(D \ge 9).$$
+//! $$\Big|\int_{-1}^{1} f - \sum_i w_i f(x_i)\Big| \le 4.05\thinspace M_r\thinspace \frac{r^{-(D+1)}}{1 - 1/r}\quad(D \ge 9).$$
 //! Along the segment $p(s) = c + hs$ the weight is entire and, on $E_r$,
-//! $|w(p(s))| \le \exp(-|c|^2/2 + |c\cdot h|\,a + |h|^2 b^2/2)$ (the real part of
+//! $|w(p(s))| \le \exp(-|c|^2/2 + |c\cdot h|\thinspace a + |h|^2 b^2/2)$ (the real part of
 //! $p\cdot p = |c|^2 + 2(c\cdot h)s + |h|^2s^2$ is at least $|c|^2 - 2|c\cdot h|a - |h|^2b^2$);
 //! a coordinate offset $\xi = p_x - o_x$ obeys $|\xi| \le |c_x - o_x| + |h_x|a$. Every
 //! integrand here is a product of such factors, so its bound is the product of theirs.
@@ -56,7 +56,7 @@ pub(crate) fn gauss7() -> [(f64, f64); 7] {
 /// One Bernstein ellipse for the segment c + hs.
 #[derive(Clone, Copy)]
 pub(crate) struct Ellipse {
-    /// $4.05\,r^{-(D+1)}/(1 - 1/r)$: the rule's error per unit bound of the integrand.
+    /// $4.05\thinspace r^{-(D+1)}/(1 - 1/r)$: the rule's error per unit bound of the integrand.
     pub(crate) tail: f64,
     /// The semi-axis a along the segment.
     pub(crate) a: f64,

@@ -12,7 +12,7 @@ use crate::error::{
     Error, Result, ensure_finite, ensure_finite_point, ensure_non_negative, ensure_positive,
 };
 
-/// A Gaussian-shaped weight $\varphi(q) = w\,\exp(-\tfrac12 (q-\mu)^\top\Sigma^{-1}(q-\mu))$
+/// A Gaussian-shaped weight $\varphi(q) = w\thinspace \exp(-\tfrac12 (q-\mu)^\top\Sigma^{-1}(q-\mu))$
 /// with peak value w (1 by default): a weight, not a probability density.
 ///
 /// The paper's $\varphi(q) = \exp(-|q - (2,2)|^2/25)$ is

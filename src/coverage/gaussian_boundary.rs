@@ -3,16 +3,16 @@
 //!
 //! For a counter-clockwise polygon P and a reference point o (whitened coordinates):
 //! - mass: P is the signed fan of triangles (0, a, b) from the weight's centre, and in polar
-//!   coordinates such a triangle has mass $h\int g(h^2 + s^2)\,ds$ along its edge, with h the
+//!   coordinates such a triangle has mass $h\int g(h^2 + s^2)\thinspace ds$ along its edge, with h the
 //!   signed distance of the edge's line from 0, s the position along it and
 //!   $g(u) = (1 - e^{-u/2})/u$ (entire and positive, so the rule's error is relative to the
 //!   edge's own share);
-//! - first moment: $\partial_x w = -x w$ gives $\int_P x w = -\oint w\,dy$ and
-//!   $\int_P y w = \oint w\,dx$;
+//! - first moment: $\partial_x w = -x w$ gives $\int_P x w = -\oint w\thinspace dy$ and
+//!   $\int_P y w = \oint w\thinspace dx$;
 //! - second moments: $\partial_x[(x-o_x)w] = w - x(x-o_x)w$ and its companions give
-//!   $\int_P (x-o_x)^2 w = m - \oint (x-o_x) w\,dy - o_x F_x$,
-//!   $\int_P (y-o_y)^2 w = m + \oint (y-o_y) w\,dx - o_y F_y$ and
-//!   $\int_P (x-o_x)(y-o_y) w = -\oint (y-o_y) w\,dy - o_x F_y$, F the first moment about o.
+//!   $\int_P (x-o_x)^2 w = m - \oint (x-o_x) w\thinspace dy - o_x F_x$,
+//!   $\int_P (y-o_y)^2 w = m + \oint (y-o_y) w\thinspace dx - o_y F_y$ and
+//!   $\int_P (x-o_x)(y-o_y) w = -\oint (y-o_y) w\thinspace dy - o_x F_y$, F the first moment about o.
 //!
 //! Each edge is integrated once (the fan's spokes cancel) by the 5-point Gauss rule, one
 //! exponential per node, with a rigorous bound on the rule's error (a Bernstein-ellipse

@@ -3,9 +3,9 @@
 //!
 //! For $A_{k,l} = \int_P \xi^k\eta^l w$ ($\xi = x - o_x$, $\eta = y - o_y$, o a point of the
 //! polygon) Green's theorem applied to $\partial_x[\xi^{k+1}\eta^l w] = (k+1)\xi^k\eta^l w -
-//! x\,\xi^{k+1}\eta^l w$ gives
+//! x\thinspace \xi^{k+1}\eta^l w$ gives
 //! $(k+1)A_{k,l} = B_{k+1,l} + o_x A_{k+1,l} + A_{k+2,l}$ with
-//! $B_{j,l} = \oint \xi^j\eta^l w\,dy$. Every term is of the size of the result, so small
+//! $B_{j,l} = \oint \xi^j\eta^l w\thinspace dy$. Every term is of the size of the result, so small
 //! cells lose nothing to cancellation. The recursion starts from $A \approx 0$ beyond an order
 //! J chosen from the cell's size, charged its bound $|A_{k,l}| \le \rho^{k+l} M$ (ρ the radius
 //! about o, M a bound on the mass).
@@ -96,7 +96,7 @@ fn series_order(
 }
 
 /// Adds to `out[l][j]` (j = 1..=order, l < ls) a bound on the 7-point Gauss error of
-/// $h_y\int_{-1}^{1}\xi^j\eta^l w\,ds$ over the edge piece c + hs.
+/// $h_y\int_{-1}^{1}\xi^j\eta^l w\thinspace ds$ over the edge piece c + hs.
 fn add_rule_bound<const LS: usize>(
     c: Point2<f64>,
     h: Vector2<f64>,

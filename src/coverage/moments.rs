@@ -8,7 +8,7 @@ use nalgebra::{Point2, Vector2};
 use crate::error::{Error, Result, ensure_finite, ensure_finite_point, ensure_non_negative};
 
 /// The moments of a density φ over a region W:
-/// mass $m = \int_W \varphi$, first moment $M_1 = \int_W q\,\varphi$ and polar second moment
+/// mass $m = \int_W \varphi$, first moment $M_1 = \int_W q\thinspace \varphi$ and polar second moment
 /// $J = \int_W |q|^2 \varphi$.
 ///
 /// Stored as mass, first moment and the *central* second moment $\int_W |q - c|^2\varphi$
@@ -98,7 +98,7 @@ impl Moments {
         self.mass
     }
 
-    /// First moment $M_1 = \int_W q\,\varphi$.
+    /// First moment $M_1 = \int_W q\thinspace \varphi$.
     pub fn first_moment(&self) -> Vector2<f64> {
         self.first
     }

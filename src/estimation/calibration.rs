@@ -23,8 +23,8 @@ use crate::error::{Error, Result};
 ///   $\hat\rho = \sum z_k\cdot z_{k-1} / \sum \tfrac12(|z_k|^2 + |z_{k-1}|^2)$, clipped to
 ///   $[0, \rho_{\max}]$ and used once `min_pairs` pairs exist.
 ///
-/// The disk scale is $\hat\lambda = \max\big(1, \tfrac{\bar\epsilon}{d}\,\tfrac{1+\hat\rho}{1-\hat\rho}\big)$
-/// and the calibrated radius is $r = \sqrt{\hat\lambda\,\chi^2_2(p)\,\lambda_{\max}(P_{xy})}$: never
+/// The disk scale is $\hat\lambda = \max\big(1, \tfrac{\bar\epsilon}{d}\thinspace \tfrac{1+\hat\rho}{1-\hat\rho}\big)$
+/// and the calibrated radius is $r = \sqrt{\hat\lambda\thinspace \chi^2_2(p)\thinspace \lambda_{\max}(P_{xy})}$: never
 /// smaller than the filter's own, so a consistent filter keeps its disks.
 ///
 /// ```

@@ -36,9 +36,9 @@ pub(crate) fn largest_eigenvalue2(m: &Matrix2<f64>) -> f64 {
 
 /// The radius of the disk about the mean position that holds the true position with
 /// probability at least `confidence` under a Gaussian belief with covariance
-/// `position_covariance`: $r = \sqrt{\chi^2_2(p)\,\lambda_{\max}(\Sigma)}$.
+/// `position_covariance`: $r = \sqrt{\chi^2_2(p)\thinspace \lambda_{\max}(\Sigma)}$.
 ///
-/// The confidence ellipse $\{e : e^\top\Sigma^{-1}e \le \chi^2_2(p)\}$ has semi-major axis
+/// The confidence ellipse $\lbrace e : e^\top\Sigma^{-1}e \le \chi^2_2(p)\rbrace $ has semi-major axis
 /// $r$, so the disk contains it.
 ///
 /// ```

@@ -34,7 +34,7 @@ const MAX_MAGNITUDE: f64 = super::checks::MAX_COVARIANCE_ENTRY;
 ///   measurement has a 2×3 robot block $H_r$ and a 2×2 landmark block $H_l$ and is zero
 ///   elsewhere, so $B = P H^\top = P_{:,r} H_r^\top + P_{:,l} H_l^\top$ costs $O(n)$,
 ///   $S = H P H^\top + R$ is 2×2, and with the Cholesky factor $S = CC^\top$ and $L = B C^{-\top}$
-///   the update is $\mathbf x \mathrel{+}= L\,C^{-1}\nu$, $P \mathrel{-}= L L^\top$. That is the
+///   the update is $\mathbf x \mathrel{+}= L\thinspace C^{-1}\nu$, $P \mathrel{-}= L L^\top$. That is the
 ///   Joseph form $(I-KH)P(I-KH)^\top + KRK^\top$ for the optimal gain $K = BS^{-1}$, written as a
 ///   rank-2 downdate whose entries $(i, j)$ and $(j, i)$ are computed by the same floating-point
 ///   operations, so $P$ stays exactly symmetric. Cost $O(n^2)$ per observation, against
@@ -277,7 +277,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     /// A batch stamped before the clock (out of order) by at most
     /// [`SlamOptions::max_measurement_lag`] is fused at the current pose with its innovation
     /// covariance grown by the motion over the lag (the process noise of the held control over
-    /// the lag, plus the displacement $(|v|\,\ell, |v|\,\ell, |\omega|\,\ell)$ as a standard
+    /// the lag, plus the displacement $(|v|\thinspace \ell, |v|\thinspace \ell, |\omega|\thinspace \ell)$ as a standard
     /// deviation, since the pose is not rolled back); an older batch is rejected
     /// ([`Rejection::TooLate`]).
     ///
@@ -393,7 +393,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     }
 
     /// The radius of the disk about [`position`](Self::position) that holds the true position
-    /// with probability at least `confidence`: $\sqrt{\chi^2_2(p)\,\lambda_{\max}(P_{xy})}$
+    /// with probability at least `confidence`: $\sqrt{\chi^2_2(p)\thinspace \lambda_{\max}(P_{xy})}$
     /// (see [`uncertainty_radius`](super::uncertainty_radius)).
     ///
     /// # Errors

@@ -9,7 +9,7 @@
 //! - [`EkfSlam`]: predict in $O(M)$, sequential sparse updates in $O(n^2)$ each, landmark
 //!   augmentation, known-id or nearest-neighbour association with a $\chi^2$ gate
 //!   ([`SlamOptions`], [`UpdateReport`]).
-//! - [`uncertainty_radius`]: $r = \sqrt{\chi^2_2(p)\,\lambda_{\max}(P_{xy})}$; [`pose_nees`]
+//! - [`uncertainty_radius`]: $r = \sqrt{\chi^2_2(p)\thinspace \lambda_{\max}(P_{xy})}$; [`pose_nees`]
 //!   and [`position_nees`] for consistency checks.
 //!
 //! - Real logs: stamped calls ([`EkfSlam::set_control`], [`EkfSlam::predict_to`],

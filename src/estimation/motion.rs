@@ -42,7 +42,7 @@ pub trait MotionModel {
         self.control_noise()
     }
 
-    /// The process noise on the pose, $G\,Q(u, \Delta t)\,G^\top$.
+    /// The process noise on the pose, $G\thinspace Q(u, \Delta t)\thinspace G^\top$.
     fn process_noise(&self, pose: &Vector3<f64>, control: &Vector2<f64>, dt: f64) -> Matrix3<f64> {
         let g = self.jacobian_control(pose, control, dt);
         g * self.control_noise_at(control, dt) * g.transpose()
@@ -56,14 +56,14 @@ pub enum UnicycleMode {
     /// form so that it stays accurate as $\omega \to 0$.
     #[default]
     ExactArc,
-    /// The forward-Euler step $x' = x + v\,\Delta t \cos\theta$, $y' = y + v\,\Delta t \sin\theta$,
-    /// $\theta' = \theta + \omega\,\Delta t$.
+    /// The forward-Euler step $x' = x + v\thinspace \Delta t \cos\theta$, $y' = y + v\thinspace \Delta t \sin\theta$,
+    /// $\theta' = \theta + \omega\thinspace \Delta t$.
     Euler,
 }
 
 /// What the control-noise matrices of a [`Unicycle`] mean.
 ///
-/// With base matrix $Q_0$ and speed gains $A = \begin{pmatrix}a_{vv} & a_{v\omega}\\ a_{\omega v} & a_{\omega\omega}\end{pmatrix}$,
+/// With base matrix $Q_0$ and speed gains $A = \begin{pmatrix}a_{vv} & a_{v\omega}\\\\ a_{\omega v} & a_{\omega\omega}\end{pmatrix}$,
 /// the control error of one step has covariance
 /// $$Q(u) = Q_0 + \operatorname{diag}\big(a_{vv} v^2 + a_{v\omega}\omega^2,\ a_{\omega v} v^2 + a_{\omega\omega}\omega^2\big)$$
 /// ([`PerStep`](Self::PerStep)), or $Q(u)/\Delta t$ ([`PerSecond`](Self::PerSecond)).
@@ -84,9 +84,9 @@ pub enum NoiseTimeBase {
 /// The unicycle: control $u = (v, \omega)$, forward speed in m/s and turn rate in rad/s.
 ///
 /// In [`UnicycleMode::ExactArc`] the robot moves along the arc of constant curvature. With
-/// $s = \omega\,\Delta t / 2$ the chord has length $c = v\,\Delta t\,\frac{\sin s}{s}$ and points
+/// $s = \omega\thinspace \Delta t / 2$ the chord has length $c = v\thinspace \Delta t\thinspace \frac{\sin s}{s}$ and points
 /// along the mid-arc heading $\varphi = \theta + s$:
-/// $$x' = x + c\cos\varphi,\quad y' = y + c\sin\varphi,\quad \theta' = \theta + \omega\,\Delta t.$$
+/// $$x' = x + c\cos\varphi,\quad y' = y + c\sin\varphi,\quad \theta' = \theta + \omega\thinspace \Delta t.$$
 /// This is the same point as the textbook form
 /// $x' = x + \frac{v}{\omega}(\sin(\theta + \omega\Delta t) - \sin\theta)$, but that form
 /// cancels catastrophically as $\omega \to 0$; here $\frac{\sin s}{s}$ is evaluated by its
@@ -201,7 +201,7 @@ impl Unicycle {
         self.speed_gains
     }
 
-    /// $Q_0 + \operatorname{diag}(A\,(v^2, \omega^2))$, before the time base is applied.
+    /// $Q_0 + \operatorname{diag}(A\thinspace (v^2, \omega^2))$, before the time base is applied.
     fn noise_for_speed(&self, control: &Vector2<f64>) -> Matrix2<f64> {
         let mut q = self.control_noise;
         if self.speed_gains != Matrix2::zeros() {

@@ -133,18 +133,18 @@ pub trait ObservationModel {
 /// A range-bearing sensor with a maximum range and a field of view centred on the heading.
 ///
 /// With $\Delta = l - (x, y)$ and $q = |\Delta|^2$:
-/// $$h(x, l) = \begin{pmatrix} \sqrt q \\ \operatorname{wrap}(\operatorname{atan2}(\Delta_y, \Delta_x) - \theta) \end{pmatrix},\quad
-/// H_l = \begin{pmatrix} \Delta_x/\sqrt q & \Delta_y/\sqrt q \\ -\Delta_y/q & \Delta_x/q \end{pmatrix},\quad
-/// H_x = \begin{pmatrix} -H_l & \begin{matrix} 0 \\ -1 \end{matrix} \end{pmatrix},$$
+/// $$h(x, l) = \begin{pmatrix} \sqrt q \\\\ \operatorname{wrap}(\operatorname{atan2}(\Delta_y, \Delta_x) - \theta) \end{pmatrix},\quad
+/// H_l = \begin{pmatrix} \Delta_x/\sqrt q & \Delta_y/\sqrt q \\\\ -\Delta_y/q & \Delta_x/q \end{pmatrix},\quad
+/// H_x = \begin{pmatrix} -H_l & \begin{matrix} 0 \\\\ -1 \end{matrix} \end{pmatrix},$$
 /// and the inverse, with $\alpha = \theta + \varphi$,
 /// $g(x, z) = (x + r\cos\alpha,\ y + r\sin\alpha)$.
 ///
 /// Two refinements for real sensors, both off by default:
 /// - a **mounting offset** ([`with_mount`](Self::with_mount)): the sensor sits at $d$ in the body
 ///   frame and looks along $\theta + \psi$, so ranges and bearings are taken from
-///   $s = (x, y) + R(\theta)\,d$ with $\Delta = l - s$ and
+///   $s = (x, y) + R(\theta)\thinspace d$ with $\Delta = l - s$ and
 ///   $\varphi = \operatorname{atan2}(\Delta_y, \Delta_x) - \theta - \psi$; the heading column of
-///   $H_x$ gains $H_l\,\partial\Delta/\partial\theta$ and the inverse starts from $s$;
+///   $H_x$ gains $H_l\thinspace \partial\Delta/\partial\theta$ and the inverse starts from $s$;
 /// - **range-proportional noise** ([`with_range_proportional_noise`](Self::with_range_proportional_noise)):
 ///   $R(\hat z) = R_0 + \operatorname{diag}(k^2 \hat r^2, 0)$, i.e.
 ///   $\sigma_r^2(\hat r) = \sigma_{r,0}^2 + (k\hat r)^2$, for cameras whose range comes from the
@@ -278,7 +278,7 @@ impl RangeBearing {
         self.range_slope
     }
 
-    /// The sensor's position for a robot pose, $s = (x, y) + R(\theta)\,d$, and
+    /// The sensor's position for a robot pose, $s = (x, y) + R(\theta)\thinspace d$, and
     /// $\partial s/\partial\theta$.
     fn sensor_position(&self, pose: &Vector3<f64>) -> (Point2<f64>, Vector2<f64>) {
         if self.mount == Vector2::zeros() {

@@ -51,7 +51,7 @@ pub enum Linearization {
     /// First-estimates Jacobians (FEJ-EKF): a landmark's measurement Jacobians use the
     /// landmark's first estimate (from its creation or insertion) and the robot's pose as last
     /// predicted, $\hat x_{k|k-1}$; the propagation Jacobian uses the predicted displacement,
-    /// $F = I + \begin{pmatrix}0 & 0 & -(\hat y_{k+1|k} - \hat y_{k|k-1})\\ 0 & 0 & \hat x_{k+1|k} - \hat x_{k|k-1}\\ 0 & 0 & 0\end{pmatrix}$.
+    /// $F = I + \begin{pmatrix}0 & 0 & -(\hat y_{k+1|k} - \hat y_{k|k-1})\\\\ 0 & 0 & \hat x_{k+1|k} - \hat x_{k|k-1}\\\\ 0 & 0 & 0\end{pmatrix}$.
     /// The innovation itself is still taken at the current estimate. With these choices the
     /// linearised SLAM system keeps the three unobservable directions of the real one.
     FirstEstimates,

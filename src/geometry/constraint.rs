@@ -1,6 +1,6 @@
 //! Polar constraints about a robot's centre: the one family of curves that bounds V, gV and dgV.
 //!
-//! Seen from the centre $c$ along the ray $c + \rho\,\omega(\theta)$, every boundary of a cell
+//! Seen from the centre $c$ along the ray $c + \rho\thinspace \omega(\theta)$, every boundary of a cell
 //! (a region edge, a bisector, either branch of a hyperbola) is
 //! $\rho_k(\theta) = \kappa_k / (\omega\cdot v_k + \sigma_k)$ where the denominator is positive,
 //! and $+\infty$ (no bound) elsewhere.
@@ -23,7 +23,7 @@ pub(crate) struct Constraint {
     branch: Option<Branch>,
 }
 
-/// A hyperbola branch in its own frame: $x = s\,a\cosh t$, $y = b \sinh t$ about the midpoint
+/// A hyperbola branch in its own frame: $x = s\thinspace a\cosh t$, $y = b \sinh t$ about the midpoint
 /// of the foci, $x$ along the focal axis, $s = -1$ for the branch nearer the centre.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Branch {

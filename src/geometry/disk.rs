@@ -4,7 +4,7 @@ use nalgebra::Point2;
 
 use crate::error::{Result, ensure_finite_point, ensure_non_negative};
 
-/// A closed disk $D = \{q : |q - c| \le r\}$: a robot's estimated position $c$ and a radius $r$
+/// A closed disk $D = \lbrace q : |q - c| \le r\rbrace $: a robot's estimated position $c$ and a radius $r$
 /// that holds its true position (with the confidence the estimator chose).
 ///
 /// ```

@@ -3,10 +3,10 @@
 //!
 //! For robots with uncertainty disks $D_k = (c_k, r_k)$ in a convex region $\mathcal S$:
 //!
-//! - the Voronoi cell (eq. 1) $V_i = \{q \in \mathcal S : \|q - p_i\| \le \|q - p_j\|\ \forall j\}$;
-//! - the guaranteed cell (eq. 2) $gV_i = \{q : \|q - c_j\| - \|q - c_i\| \ge r_i + r_j\ \forall j\}$,
+//! - the Voronoi cell (eq. 1) $V_i = \lbrace q \in \mathcal S : \Vert q - p_i\Vert  \le \Vert q - p_j\Vert \ \forall j\rbrace $;
+//! - the guaranteed cell (eq. 2) $gV_i = \lbrace q : \Vert q - c_j\Vert  - \Vert q - c_i\Vert  \ge r_i + r_j\ \forall j\rbrace $,
 //!   the points closer to robot $i$ wherever the robots are in their disks;
-//! - the dual-guaranteed cell (eq. 3) $dgV_i = \{q : \|q - c_i\| - \|q - c_j\| \le r_i + r_j\ \forall j\}$,
+//! - the dual-guaranteed cell (eq. 3) $dgV_i = \lbrace q : \Vert q - c_i\Vert  - \Vert q - c_j\Vert  \le r_i + r_j\ \forall j\rbrace $,
 //!   the points that may be closer to robot $i$.
 //!
 //! For any true positions $p_k \in D_k$: $gV_i \subseteq V_i(p) \subseteq dgV_i$. All three

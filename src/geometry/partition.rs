@@ -5,11 +5,11 @@
 //!
 //! For robots with uncertainty disks $D_k = (c_k, r_k)$ in a convex region $S$:
 //!
-//! - $V_i = \{q \in S : |q - c_i| \le |q - c_j|\ \forall j\}$ (point sites $c_k$);
-//! - $gV_i = \{q \in S : |q - c_j| - |q - c_i| \ge r_i + r_j\ \forall j\}$, the points surely
+//! - $V_i = \lbrace q \in S : |q - c_i| \le |q - c_j|\ \forall j\rbrace $ (point sites $c_k$);
+//! - $gV_i = \lbrace q \in S : |q - c_j| - |q - c_i| \ge r_i + r_j\ \forall j\rbrace $, the points surely
 //!   closer to robot i wherever the robots are in their disks; empty as soon as two disks
 //!   touch or overlap;
-//! - $dgV_i = \{q \in S : |q - c_i| - |q - c_j| \le r_i + r_j\ \forall j\}$, the points that may
+//! - $dgV_i = \lbrace q \in S : |q - c_i| - |q - c_j| \le r_i + r_j\ \forall j\rbrace $, the points that may
 //!   be closer to robot i; a robot whose disk meets $D_i$ puts no bound on it.
 //!
 //! For any true positions $p_k \in D_k$, $gV_i \subseteq V_i(p) \subseteq dgV_i$.

@@ -265,7 +265,7 @@ impl ConvexPolygon {
             .map(move |(a, n)| (p - a).dot(n))
     }
 
-    /// The centroid $\frac{1}{A}\int q\,dA$ (triangles fanned from the bounding-box centre).
+    /// The centroid $\frac{1}{A}\int q\thinspace dA$ (triangles fanned from the bounding-box centre).
     pub fn centroid(&self) -> Point2<f64> {
         self.centroid
     }

@@ -173,7 +173,7 @@ pub struct AgentOutput {
 /// 1. localisation: the EKF-SLAM predicts and fuses, or the external pose is taken;
 /// 2. the neighbour table takes the new messages (newest sequence per robot wins) and forgets
 ///    robots that left; a silent neighbour is never dropped, only grown: its disk of age $a$
-///    enters with radius $r_j + v_{\max,j}\,a$ ([`DiskMessage::grown_radius`]: if the true
+///    enters with radius $r_j + v_{\max,j}\thinspace a$ ([`DiskMessage::grown_radius`]: if the true
 ///    position was in the disk when it was sent and the robot moves no faster than its bound,
 ///    it is in the grown disk now, so gVᵢ ⊆ Vᵢ ⊆ dgVᵢ keep their probability);
 /// 3. gVᵢ and dgVᵢ from its own disk and the neighbours' grown disks; with a communication

@@ -16,7 +16,7 @@ use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
 #[derive(Debug, Clone, PartialEq)]
 pub struct GuaranteedCoverageOptions {
     /// Probability that a robot's true position lies in its disk. Default 0.99: the disk
-    /// radius is $\sqrt{\chi^2_2(0.99)\,\lambda_{\max}} \approx 3.03\sqrt{\lambda_{\max}}$, so
+    /// radius is $\sqrt{\chi^2_2(0.99)\thinspace \lambda_{\max}} \approx 3.03\sqrt{\lambda_{\max}}$, so
     /// about one step in a hundred per robot breaks the guarantee.
     pub confidence: f64,
     /// Largest chord error of the hyperbolic arcs, in region units. Default 5e-3: five
@@ -96,7 +96,7 @@ impl GuaranteedCoverageOptions {
 /// 3. The disks give $gV_i \subseteq V_i \subseteq dgV_i$
 ///    ([`Partitioner::guaranteed_and_dual_cells_into`]).
 /// 4. **Outer layer** — robot $i$'s objective is its share of the expected cost
-///    $\mathcal H(b) = \sum_i \int_{gV_i}|q-\mu_i|^2\varphi + \operatorname{tr}(\Sigma_i)\, m_{gV_i}$
+///    $\mathcal H(b) = \sum_i \int_{gV_i}|q-\mu_i|^2\varphi + \operatorname{tr}(\Sigma_i)\thinspace  m_{gV_i}$
 ///    plus $\lambda$ times the Proposition 1 bound $d_m(dgV_i)(1 - m_{gV_i}/m_{dgV_i})$.
 ///    The gradient of the first part is $2 m_{gV_i}(\mu_i - c_{gV_i})$ (the cell held fixed,
 ///    as in Lloyd's method; the boundary terms cancel for Voronoi-like partitions), scaled by

@@ -117,7 +117,7 @@ impl DiskMessage {
     }
 
     /// The radius of a disk that still holds the sender at time `now` (receiver's clock):
-    /// $r + v_{\max}\,\max(0, \text{now} - \text{stamp} + \text{skew})$.
+    /// $r + v_{\max}\thinspace \max(0, \text{now} - \text{stamp} + \text{skew})$.
     ///
     /// If $p(t_0) \in D(c, r)$ and $|\dot p| \le v_{\max}$, then
     /// $|p(t) - c| \le |p(t_0) - c| + |p(t) - p(t_0)| \le r + v_{\max}(t - t_0)$ for $t \ge t_0$:
@@ -157,6 +157,7 @@ struct WireV1 {
 }
 
 #[cfg(feature = "serde")]
+#[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
 impl DiskMessage {
     /// The largest encoding [`to_bytes`](DiskMessage::to_bytes) can produce, in bytes.
     pub const MAX_ENCODED_LEN: usize = 1 + 5 + 10 + 9 * 8;

@@ -14,6 +14,7 @@ mod world;
 
 pub use history::{History, StepRecord};
 #[cfg(feature = "scenario")]
+#[cfg_attr(docsrs, doc(cfg(feature = "scenario")))]
 pub use scenario::{
     BoxedDensity, DensitySpec, GaussianSpec, LandmarksSpec, NoiseSpec, PlannerSpec, RegionSpec,
     RobotsSpec, Scenario, SensorSpec,

@@ -46,6 +46,7 @@
 
 mod memory;
 #[cfg(feature = "zenoh")]
+#[cfg_attr(docsrs, doc(cfg(feature = "zenoh")))]
 pub mod zenoh;
 
 pub use memory::{BusOptions, MemoryBus, MemoryEndpoint};
