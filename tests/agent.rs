@@ -353,3 +353,72 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_step_that_fails_after_localising_puts_the_filter_back() {
+    use coverage_control::coverage::from_fn;
+    use coverage_control::estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    let fail = Arc::new(AtomicBool::new(false));
+    let switch = fail.clone();
+    let density = from_fn(move |q: &Point2<f64>| {
+        if switch.load(Ordering::Relaxed) {
+            f64::NAN
+        } else {
+            (-((q.x - 2.0).powi(2) + (q.y - 2.0).powi(2)) / 25.0).exp()
+        }
+    });
+    let slam = EkfSlam::new(
+        Vector3::new(6.0, 6.0, 0.3),
+        Matrix3::identity() * 1e-3,
+        Unicycle::new(Matrix2::identity() * 1e-4).unwrap(),
+        RangeBearing::new(Matrix2::identity() * 1e-3, 5.0, std::f64::consts::TAU).unwrap(),
+        SlamOptions::default(),
+    )
+    .unwrap();
+    let options = AgentOptions {
+        coverage: coverage_control::planner::GuaranteedCoverageOptions {
+            moment_tolerance: 1e-6,
+            ..Default::default()
+        },
+        ..AgentOptions::default()
+    };
+    let mut a = Agent::new(
+        0,
+        region(),
+        density,
+        Localization::Slam(Box::new(slam)),
+        options,
+    )
+    .unwrap();
+    let obs = [Observation::new(2.0, 0.2, 4)];
+    let input = |now| AgentInput {
+        now,
+        dt: 0.1,
+        localization: LocalizationInput::Odometry {
+            odometry: Vector2::new(0.3, 0.1),
+            observations: &obs,
+        },
+        messages: &[],
+        departed: &[],
+    };
+    a.step(&input(0.1)).unwrap();
+    let mut twin = a.clone();
+    fail.store(true, Ordering::Relaxed);
+    assert!(a.step(&input(0.2)).is_err());
+    fail.store(false, Ordering::Relaxed);
+    // The failed period left no trace: the filter (its new landmark included) is back.
+    let (Localization::Slam(x), Localization::Slam(y)) = (a.localization(), twin.localization())
+    else {
+        unreachable!()
+    };
+    assert_eq!(x.state(), y.state());
+    assert_eq!(x.covariance(), y.covariance());
+    assert_eq!(x.landmark_count(), y.landmark_count());
+    assert_eq!(
+        a.step(&input(0.2)).unwrap(),
+        twin.step(&input(0.2)).unwrap()
+    );
+}

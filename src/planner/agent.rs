@@ -14,7 +14,7 @@ use super::team::partition_sites;
 use crate::control::{MomentumDescent, UnicycleTracker};
 use crate::coverage::Density;
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
-use crate::estimation::{Association, EkfSlam, Observation, uncertainty_radius};
+use crate::estimation::{Association, EkfSlam, Observation, Snapshot, uncertainty_radius};
 use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, clip_to_disk};
 
 /// Settings of an [`Agent`]. Every field has a documented default.
@@ -232,6 +232,8 @@ pub struct Agent<D> {
     partitioner: Partitioner,
     /// Phase 1's result, waiting for [`plan`](Agent::plan).
     pending: Option<Localized>,
+    /// The filter before the current [`step`](Agent::step), in reused buffers, to undo it.
+    saved: Snapshot,
 }
 
 /// This period's own belief, from [`Agent::localize`].
@@ -265,6 +267,7 @@ impl<D: Clone> Clone for Agent<D> {
             sequence: self.sequence,
             partitioner: Partitioner::new(),
             pending: self.pending,
+            saved: Snapshot::default(),
         }
     }
 }
@@ -301,6 +304,7 @@ impl<D: Density + MaybeSync> Agent<D> {
             sequence: 0,
             partitioner: Partitioner::new(),
             pending: None,
+            saved: Snapshot::default(),
         })
     }
 
@@ -339,11 +343,26 @@ impl<D: Density + MaybeSync> Agent<D> {
     /// # Errors
     /// As [`localize`](Self::localize) and [`plan`](Self::plan).
     pub fn step(&mut self, input: &AgentInput<'_>) -> Result<AgentOutput> {
-        let before = (self.localization.clone(), self.sequence);
+        let sequence = self.sequence;
+        // The filter into reused buffers (no copy of the whole filter per period).
+        let external = match &self.localization {
+            Localization::Slam(slam) => {
+                slam.save(&mut self.saved);
+                None
+            }
+            Localization::External { pose, covariance } => Some((*pose, *covariance)),
+        };
         self.localize(input.now, input.dt, input.localization)?;
         let planned = self.plan(input.messages, input.departed);
         if planned.is_err() {
-            (self.localization, self.sequence) = before;
+            match (&mut self.localization, external) {
+                (Localization::Slam(slam), _) => slam.restore(&self.saved),
+                (Localization::External { pose, covariance }, Some(before)) => {
+                    (*pose, *covariance) = before;
+                }
+                (Localization::External { .. }, None) => {}
+            }
+            self.sequence = sequence;
             self.pending = None;
         }
         planned

@@ -26,10 +26,10 @@ pub(crate) struct Member {
 }
 
 /// A member's state before a step.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 struct Saved {
     slam: Snapshot,
-    descent: Option<MomentumDescent>,
+    descent: MomentumDescent,
     last_command: nalgebra::Vector2<f64>,
 }
 
@@ -79,9 +79,13 @@ impl Team {
         self.members.push(Member {
             id,
             slam,
-            descent,
             last_command: nalgebra::Vector2::zeros(),
-            saved: Saved::default(),
+            saved: Saved {
+                slam: Snapshot::default(),
+                descent: descent.clone(),
+                last_command: nalgebra::Vector2::zeros(),
+            },
+            descent,
         });
         Ok(())
     }
@@ -322,10 +326,7 @@ impl Team {
     fn save(&mut self) {
         for m in &mut self.members {
             m.slam.save(&mut m.saved.slam);
-            match &mut m.saved.descent {
-                Some(d) => d.clone_from(&m.descent),
-                None => m.saved.descent = Some(m.descent.clone()),
-            }
+            m.saved.descent.clone_from(&m.descent);
             m.saved.last_command = m.last_command;
         }
     }
@@ -334,9 +335,7 @@ impl Team {
     pub fn rollback(&mut self) {
         for m in &mut self.members {
             m.slam.restore(&m.saved.slam);
-            if let Some(d) = &m.saved.descent {
-                m.descent.clone_from(d);
-            }
+            m.descent.clone_from(&m.saved.descent);
             m.last_command = m.saved.last_command;
         }
     }
