@@ -95,6 +95,8 @@
 
 mod angle;
 mod error;
+#[cfg(feature = "serde")]
+mod serde_float;
 
 pub mod control;
 pub mod coverage;

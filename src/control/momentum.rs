@@ -19,6 +19,7 @@ use crate::error::{Error, Result, ensure_finite, ensure_positive};
 /// the $1 - \alpha$ of plain gradient steps with the same gain and free of overshoot
 /// oscillation.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MomentumGains {
     /// Step size α > 0 (dimensionless for a preconditioned gradient). Default 0.3: a
     /// partial step, since the cell moves with the robot and a full jump overshoots when the
@@ -28,7 +29,8 @@ pub struct MomentumGains {
     /// default step size.
     pub momentum: f64,
     /// Largest step length per iteration (region units), the robot's speed limit times the
-    /// control period. Default: unbounded (`f64::INFINITY`).
+    /// control period. Default: unbounded (`f64::INFINITY`, written `"inf"` in JSON).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub max_step: f64,
     /// Evaluate the gradient at the look-ahead point $x + \beta w$ (Nesterov). Default false:
     /// the planner's gradient comes from cells computed at the current estimate.
@@ -86,6 +88,14 @@ impl MomentumGains {
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::MomentumDescentData",
+        into = "serde_repr::MomentumDescentData"
+    )
+)]
 pub struct MomentumDescent {
     gains: MomentumGains,
     velocity: Vector2<f64>,
@@ -167,6 +177,17 @@ impl MomentumDescent {
         Ok(w)
     }
 
+    /// Replaces the gains and keeps the running step $w$, so a robot in motion keeps its
+    /// momentum under new gains (the next step is $\beta' w - \alpha' g$).
+    ///
+    /// # Errors
+    /// As [`MomentumGains::validate`]; the descent is then unchanged.
+    pub fn set_gains(&mut self, gains: MomentumGains) -> Result<()> {
+        gains.validate()?;
+        self.gains = gains;
+        Ok(())
+    }
+
     /// Forgets the momentum (for example after a robot was re-initialised).
     pub fn reset(&mut self) {
         self.velocity = Vector2::zeros();
@@ -181,6 +202,42 @@ impl MomentumDescent {
             0.0
         };
         self.velocity *= f;
+    }
+}
+
+/// The plain form a [`MomentumDescent`] is written in, read back with its gains validated.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Vector2;
+
+    use super::MomentumGains;
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct MomentumDescentData {
+        gains: MomentumGains,
+        velocity: Vector2<f64>,
+    }
+
+    impl From<super::MomentumDescent> for MomentumDescentData {
+        fn from(d: super::MomentumDescent) -> Self {
+            Self {
+                gains: d.gains,
+                velocity: d.velocity,
+            }
+        }
+    }
+
+    impl TryFrom<MomentumDescentData> for super::MomentumDescent {
+        type Error = crate::Error;
+
+        fn try_from(d: MomentumDescentData) -> crate::Result<Self> {
+            crate::error::ensure_finite("momentum velocity x", d.velocity.x)?;
+            crate::error::ensure_finite("momentum velocity y", d.velocity.y)?;
+            let mut descent = Self::new(d.gains)?;
+            descent.velocity = d.velocity;
+            Ok(descent)
+        }
     }
 }
 

@@ -7,6 +7,7 @@ use crate::error::{Result, ensure_finite, ensure_non_negative, ensure_positive};
 
 /// Limits and gain of [`UnicycleTracker`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TrackerLimits {
     /// Largest forward speed |v| (m/s). Default 1.0, a small ground robot.
     pub max_speed: f64,
@@ -56,6 +57,11 @@ impl Default for TrackerLimits {
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "TrackerLimits", into = "TrackerLimits")
+)]
 pub struct UnicycleTracker {
     limits: TrackerLimits,
 }
@@ -98,6 +104,23 @@ impl UnicycleTracker {
         let omega = (self.limits.heading_gain * error)
             .clamp(-self.limits.max_turn_rate, self.limits.max_turn_rate);
         Ok((sign * forward, omega))
+    }
+}
+
+/// A tracker is written as its limits and read back through [`UnicycleTracker::new`].
+#[cfg(feature = "serde")]
+impl From<UnicycleTracker> for TrackerLimits {
+    fn from(t: UnicycleTracker) -> Self {
+        t.limits
+    }
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<TrackerLimits> for UnicycleTracker {
+    type Error = crate::Error;
+
+    fn try_from(limits: TrackerLimits) -> Result<Self> {
+        Self::new(limits)
     }
 }
 

@@ -36,6 +36,14 @@ use crate::error::{
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::GaussianData",
+        into = "serde_repr::GaussianData"
+    )
+)]
 pub struct Gaussian {
     mean: Point2<f64>,
     chol: Matrix2<f64>,
@@ -311,6 +319,40 @@ fn gauss_interval(lo: f64, hi: f64) -> f64 {
         c * (libm::erfc(-hi * s) - libm::erfc(-lo * s))
     } else {
         c * (libm::erf(hi * s) - libm::erf(lo * s))
+    }
+}
+
+/// The plain form a [`Gaussian`] is written in (mean, covariance, peak), read back through
+/// [`Gaussian::new`] and [`Gaussian::with_weight`], so a covariance that is not symmetric
+/// positive definite is refused.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::{Matrix2, Point2};
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct GaussianData {
+        mean: Point2<f64>,
+        covariance: Matrix2<f64>,
+        weight: f64,
+    }
+
+    impl From<super::Gaussian> for GaussianData {
+        fn from(g: super::Gaussian) -> Self {
+            Self {
+                mean: g.mean,
+                covariance: g.covariance(),
+                weight: g.weight,
+            }
+        }
+    }
+
+    impl TryFrom<GaussianData> for super::Gaussian {
+        type Error = crate::Error;
+
+        fn try_from(g: GaussianData) -> crate::Result<Self> {
+            Self::new(g.mean, g.covariance)?.with_weight(g.weight)
+        }
     }
 }
 

@@ -25,6 +25,14 @@ use crate::error::{Error, Result, ensure_finite_point, ensure_positive};
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::GridDensityData",
+        into = "serde_repr::GridDensityData"
+    )
+)]
 pub struct GridDensity {
     origin: Point2<f64>,
     spacing: Vector2<f64>,
@@ -259,6 +267,42 @@ impl Density for GridDensity {
             }
         }
         from_local_sums(origin, sum)
+    }
+}
+
+/// The plain form a [`GridDensity`] is written in, read back through [`GridDensity::new`].
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::{Point2, Vector2};
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct GridDensityData {
+        origin: Point2<f64>,
+        spacing: Vector2<f64>,
+        nx: usize,
+        ny: usize,
+        values: Vec<f64>,
+    }
+
+    impl From<super::GridDensity> for GridDensityData {
+        fn from(g: super::GridDensity) -> Self {
+            Self {
+                origin: g.origin,
+                spacing: g.spacing,
+                nx: g.nx,
+                ny: g.ny,
+                values: g.values,
+            }
+        }
+    }
+
+    impl TryFrom<GridDensityData> for super::GridDensity {
+        type Error = crate::Error;
+
+        fn try_from(g: GridDensityData) -> crate::Result<Self> {
+            Self::new(g.origin, g.spacing, g.nx, g.ny, g.values)
+        }
     }
 }
 

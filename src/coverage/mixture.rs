@@ -24,6 +24,14 @@ use crate::error::{Error, Result};
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::GaussianMixtureData",
+        into = "serde_repr::GaussianMixtureData"
+    )
+)]
 pub struct GaussianMixture {
     components: Vec<Gaussian>,
 }
@@ -83,5 +91,34 @@ impl Density for GaussianMixture {
             total += g.polygon_mass(center, boundary, rel_tol)?;
         }
         Ok(total)
+    }
+}
+
+/// The plain form a [`GaussianMixture`] is written in, read back through
+/// [`GaussianMixture::new`] (each component validated as a [`Gaussian`]).
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use super::Gaussian;
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct GaussianMixtureData {
+        components: Vec<Gaussian>,
+    }
+
+    impl From<super::GaussianMixture> for GaussianMixtureData {
+        fn from(m: super::GaussianMixture) -> Self {
+            Self {
+                components: m.components,
+            }
+        }
+    }
+
+    impl TryFrom<GaussianMixtureData> for super::GaussianMixture {
+        type Error = crate::Error;
+
+        fn try_from(m: GaussianMixtureData) -> crate::Result<Self> {
+            Self::new(m.components)
+        }
     }
 }

@@ -31,6 +31,11 @@ use crate::error::{Error, Result, ensure_finite, ensure_finite_point, ensure_non
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "serde_repr::MomentsData", into = "serde_repr::MomentsData")
+)]
 pub struct Moments {
     mass: f64,
     first: Vector2<f64>,
@@ -222,6 +227,58 @@ impl FanAccumulator {
             mass: self.mass,
             first: (self.origin.coords + local_centroid) * self.mass,
             central,
+        }
+    }
+}
+
+/// The plain form [`Moments`] are written in, read back with their invariants checked.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Vector2;
+
+    use crate::error::{Error, ensure_finite, ensure_non_negative};
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct MomentsData {
+        mass: f64,
+        first_moment: Vector2<f64>,
+        central_second_moment: f64,
+    }
+
+    impl From<super::Moments> for MomentsData {
+        fn from(m: super::Moments) -> Self {
+            Self {
+                mass: m.mass,
+                first_moment: m.first,
+                central_second_moment: m.central,
+            }
+        }
+    }
+
+    impl TryFrom<MomentsData> for super::Moments {
+        type Error = Error;
+
+        /// Exactly the moments written (no centroid round trip), once finite, with a mass and
+        /// a central moment ≥ 0, and all zero when the mass is.
+        fn try_from(m: MomentsData) -> crate::Result<Self> {
+            ensure_non_negative("mass", m.mass)?;
+            ensure_finite("first moment x", m.first_moment.x)?;
+            ensure_finite("first moment y", m.first_moment.y)?;
+            ensure_non_negative("central second moment", m.central_second_moment)?;
+            if m.mass == 0.0
+                && (m.first_moment != Vector2::zeros() || m.central_second_moment != 0.0)
+            {
+                return Err(Error::InvalidParameter {
+                    name: "moments".into(),
+                    reason: "zero mass with a non-zero first or second moment".into(),
+                });
+            }
+            Ok(Self {
+                mass: m.mass,
+                first: m.first_moment,
+                central: m.central_second_moment,
+            })
         }
     }
 }

@@ -22,6 +22,11 @@ use crate::error::{Result, ensure_non_negative};
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "serde_repr::UniformData", into = "serde_repr::UniformData")
+)]
 pub struct Uniform {
     weight: f64,
 }
@@ -65,5 +70,29 @@ impl Density for Uniform {
             + (t[1] - t[2]).norm_squared()
             + (t[2] - t[0]).norm_squared();
         Moments::from_central(mass, centroid, mass * sides2 / 36.0)
+    }
+}
+
+/// The plain form a [`Uniform`] is written in, read back through [`Uniform::with_weight`].
+#[cfg(feature = "serde")]
+mod serde_repr {
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct UniformData {
+        weight: f64,
+    }
+
+    impl From<super::Uniform> for UniformData {
+        fn from(u: super::Uniform) -> Self {
+            Self { weight: u.weight }
+        }
+    }
+
+    impl TryFrom<UniformData> for super::Uniform {
+        type Error = crate::Error;
+
+        fn try_from(u: UniformData) -> crate::Result<Self> {
+            Self::with_weight(u.weight)
+        }
     }
 }

@@ -2,6 +2,7 @@
 
 /// How measurements are matched to landmarks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum AssociationMode {
     /// Every [`Observation`](super::Observation) carries the landmark's id; the first
     /// measurement of an id creates its landmark (unless
@@ -18,6 +19,7 @@ pub enum AssociationMode {
 
 /// What [`EkfSlam::update`](super::EkfSlam::update) did with one observation.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Association {
     /// Fused into the estimate of landmark `landmark` (an index into the map), at squared
     /// Mahalanobis distance `distance_squared`.
@@ -51,6 +53,7 @@ pub enum Association {
 
 /// Why an observation was [rejected](Association::Rejected).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Rejection {
     /// A range or bearing that is not finite, or a negative range (what the sensor model's
     /// [`validate_measurement`](super::ObservationModel::validate_measurement) refuses).
@@ -70,6 +73,7 @@ pub enum Rejection {
 /// The outcome of one [`EkfSlam::update`](super::EkfSlam::update): one [`Association`] per
 /// observation, in input order.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct UpdateReport {
     /// `associations[i]` is what happened to observation `i`.
     pub associations: Vec<Association>,
@@ -82,6 +86,7 @@ pub struct UpdateReport {
 /// How [`EkfSlam::predict_to`](super::EkfSlam::predict_to) (and the stamped calls built on
 /// it) moved the filter's clock.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Advance {
     /// The first stamp: the clock starts here, nothing is predicted.
     Started,

@@ -320,9 +320,31 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         &self.sensor
     }
 
-    /// The options the filter was built with.
+    /// The options in force: those the filter was built with, or the last
+    /// [`set_options`](Self::set_options).
     pub fn options(&self) -> &SlamOptions {
         &self.options
+    }
+
+    /// Changes the association and gating settings of a running filter, keeping its belief
+    /// and map.
+    ///
+    /// They act from the next call on: the gates and the association mode on the next
+    /// update, `create_landmarks` on the next unmatched measurement, the linearisation on the
+    /// next predict and update (every landmark's first estimate is kept whatever the mode, so
+    /// a switch to [`Linearization::FirstEstimates`] uses the true first estimates),
+    /// `max_measurement_lag` on the next [`update_at`](Self::update_at).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for probabilities outside
+    /// $0 < p_{\text{gate}} \le p_{\text{new}} < 1$ or a negative lag; the filter is then
+    /// unchanged.
+    pub fn set_options(&mut self, options: SlamOptions) -> Result<()> {
+        let (gate, new_landmark_gate) = options.thresholds()?;
+        self.options = options;
+        self.gate = gate;
+        self.new_landmark_gate = new_landmark_gate;
+        Ok(())
     }
 
     /// The pose mean $(x, y, \theta)$, heading in $(-\pi, \pi]$.

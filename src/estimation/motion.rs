@@ -51,6 +51,7 @@ pub trait MotionModel {
 
 /// How [`Unicycle`] integrates one step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum UnicycleMode {
     /// The exact circular arc for constant $(v, \omega)$ (the default), written in half-angle
     /// form so that it stays accurate as $\omega \to 0$.
@@ -68,6 +69,7 @@ pub enum UnicycleMode {
 /// $$Q(u) = Q_0 + \operatorname{diag}\big(a_{vv} v^2 + a_{v\omega}\omega^2,\ a_{\omega v} v^2 + a_{\omega\omega}\omega^2\big)$$
 /// ([`PerStep`](Self::PerStep)), or $Q(u)/\Delta t$ ([`PerSecond`](Self::PerSecond)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum NoiseTimeBase {
     /// Covariance of the control error of each step, whatever its length (units (m/s)² and
     /// (rad/s)²). Pose noise then shrinks with the step as $\Delta t^2$, so a filter's belief
@@ -104,6 +106,14 @@ pub enum NoiseTimeBase {
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::UnicycleData",
+        into = "serde_repr::UnicycleData"
+    )
+)]
 pub struct Unicycle {
     control_noise: Matrix2<f64>,
     control_noise_sqrt: Matrix2<f64>,
@@ -344,6 +354,47 @@ impl MotionModel for Unicycle {
             NoiseTimeBase::PerStep => g * self.noise_for_speed(control) * g.transpose(),
             // G is O(Δt): divide the product, not Q, so a tiny step cannot overflow.
             NoiseTimeBase::PerSecond => g * self.noise_for_speed(control) * g.transpose() / dt,
+        }
+    }
+}
+
+/// The plain form a [`Unicycle`] is written in, read back through its validating
+/// constructors.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Matrix2;
+
+    use super::{NoiseTimeBase, UnicycleMode};
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct UnicycleData {
+        control_noise: Matrix2<f64>,
+        mode: UnicycleMode,
+        speed_gains: Matrix2<f64>,
+        time_base: NoiseTimeBase,
+    }
+
+    impl From<super::Unicycle> for UnicycleData {
+        fn from(u: super::Unicycle) -> Self {
+            Self {
+                control_noise: u.control_noise,
+                mode: u.mode,
+                speed_gains: u.speed_gains,
+                time_base: u.time_base,
+            }
+        }
+    }
+
+    impl TryFrom<UnicycleData> for super::Unicycle {
+        type Error = crate::Error;
+
+        fn try_from(u: UnicycleData) -> crate::Result<Self> {
+            let base = match u.time_base {
+                NoiseTimeBase::PerStep => Self::new(u.control_noise)?,
+                NoiseTimeBase::PerSecond => Self::per_second(u.control_noise)?,
+            };
+            Ok(base.with_speed_noise(u.speed_gains)?.with_mode(u.mode))
         }
     }
 }

@@ -33,6 +33,7 @@ use crate::error::{Error, Result};
 /// `controls` (each held for its `dt` seconds, in order), and compare with the true pose
 /// `end`.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MotionWindow {
     /// True pose at the start.
     pub start: Vector3<f64>,
@@ -44,6 +45,7 @@ pub struct MotionWindow {
 
 /// The result of [`fit_unicycle_noise`].
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct UnicycleNoiseFit {
     /// The base density $\operatorname{diag}(f_v, f_\omega)$, (m/s)²·s and (rad/s)²·s.
     pub base: Matrix2<f64>,
@@ -189,6 +191,7 @@ fn window_bases(
 
 /// One range-bearing measurement of a landmark at a known (true) geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RangeBearingSample {
     /// Time stamp, seconds.
     pub time: f64,
@@ -202,6 +205,7 @@ pub struct RangeBearingSample {
 
 /// Settings of [`fit_range_bearing_noise`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RangeBearingFitOptions {
     /// Residuals beyond this many standard deviations are left out of the next round.
     /// Default 4.5.
@@ -228,6 +232,7 @@ impl Default for RangeBearingFitOptions {
 
 /// The result of [`fit_range_bearing_noise`].
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RangeBearingNoiseFit {
     /// $a$ of $\sigma_r^2 = a^2 + b^2 r^2$, metres.
     pub range_std_at_zero: f64,

@@ -18,6 +18,7 @@ use crate::error::{Error, Result, ensure_finite};
 /// association). With an [`ObservationModel`] other than [`RangeBearing`] the two fields
 /// carry that model's two measurement components, in order.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Observation {
     /// Distance to the landmark, metres, $\ge 0$.
     pub range: f64,
@@ -167,6 +168,14 @@ pub trait ObservationModel {
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::RangeBearingData",
+        into = "serde_repr::RangeBearingData"
+    )
+)]
 pub struct RangeBearing {
     noise: Matrix2<f64>,
     noise_sqrt: Matrix2<f64>,
@@ -412,6 +421,48 @@ impl ObservationModel for RangeBearing {
     fn in_view(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> bool {
         let z = self.observe(pose, landmark);
         z.x <= self.max_range && z.y.abs() <= 0.5 * self.field_of_view
+    }
+}
+
+/// The plain form a [`RangeBearing`] is written in, read back through its validating
+/// constructors.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::{Matrix2, Vector2};
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RangeBearingData {
+        noise: Matrix2<f64>,
+        #[serde(with = "crate::serde_float")]
+        max_range: f64,
+        field_of_view: f64,
+        mount: Vector2<f64>,
+        mount_yaw: f64,
+        range_noise_slope: f64,
+    }
+
+    impl From<super::RangeBearing> for RangeBearingData {
+        fn from(s: super::RangeBearing) -> Self {
+            Self {
+                noise: s.noise,
+                max_range: s.max_range,
+                field_of_view: s.field_of_view,
+                mount: s.mount,
+                mount_yaw: s.mount_yaw,
+                range_noise_slope: s.range_slope,
+            }
+        }
+    }
+
+    impl TryFrom<RangeBearingData> for super::RangeBearing {
+        type Error = crate::Error;
+
+        fn try_from(s: RangeBearingData) -> crate::Result<Self> {
+            Self::new(s.noise, s.max_range, s.field_of_view)?
+                .with_mount(s.mount, s.mount_yaw)?
+                .with_range_proportional_noise(s.range_noise_slope)
+        }
     }
 }
 

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 /// $d^2 \le \chi^2_2(p_{\text{gate}})$ fuses; $d^2 > \chi^2_2(p_{\text{new}})$ to every landmark
 /// starts a new one (nearest-neighbour mode); anything between is reported as gated out.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SlamOptions {
     /// How measurements find their landmark. Default [`AssociationMode::KnownIds`].
     pub association: AssociationMode,
@@ -33,6 +34,7 @@ pub struct SlamOptions {
     pub linearization: Linearization,
     /// The oldest a measurement may be, relative to the filter's clock, and still be fused by
     /// [`EkfSlam::update_at`](super::EkfSlam::update_at), in seconds. Default 0.5.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub max_measurement_lag: f64,
 }
 
@@ -44,6 +46,7 @@ pub struct SlamOptions {
 /// overconfident (Huang, Mourikis and Roumeliotis, "Analysis and improvement of the
 /// consistency of extended Kalman filter based SLAM", ICRA 2008).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Linearization {
     /// Jacobians at the current estimate (the textbook EKF).
     #[default]

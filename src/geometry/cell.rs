@@ -6,6 +6,7 @@ use super::polygon::{cross, point_set_diameter, signed_area2};
 
 /// Which partition a [`Cell`] belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum CellKind {
     /// Ordinary Voronoi cell Vᵢ of a point site.
     Voronoi,
@@ -22,6 +23,11 @@ pub enum CellKind {
 /// polygon can be fanned into triangles from that point. An empty cell (a guaranteed cell of
 /// overlapping disks) has no vertices.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "serde_repr::CellData", into = "serde_repr::CellData")
+)]
 pub struct Cell {
     kind: CellKind,
     kernel: Point2<f64>,
@@ -54,6 +60,51 @@ impl Cell {
         self.kernel = kernel;
         self.vertices.clear();
         &mut self.vertices
+    }
+
+    /// Checks what every cell of this crate satisfies, for a cell read from outside: finite
+    /// coordinates, and an outline that a ray from the kernel leaves once (each fan triangle
+    /// (kernel, vₖ, vₖ₊₁) turns counter-clockwise, up to a relative $10^{-9}$, and the fan
+    /// winds at most once).
+    #[cfg(feature = "serde")]
+    pub(crate) fn check_star(&self) -> crate::Result<()> {
+        crate::error::ensure_finite_point("cell kernel", &self.kernel)?;
+        for (k, v) in self.vertices.iter().enumerate() {
+            crate::error::ensure_finite_point(format!("cell vertex {k}"), v)?;
+        }
+        let n = self.vertices.len();
+        if n < 3 {
+            return Ok(());
+        }
+        let bad = |reason: String| crate::Error::InvalidParameter {
+            name: "cell".into(),
+            reason,
+        };
+        let reach = self
+            .vertices
+            .iter()
+            .map(|v| (v - self.kernel).amax())
+            .fold(0.0, f64::max);
+        let eps = 1e-9 * reach * reach;
+        let mut winding = 0.0;
+        for k in 0..n {
+            let a = self.vertices[k] - self.kernel;
+            let b = self.vertices[(k + 1) % n] - self.kernel;
+            let turn = cross(&a, &b);
+            if turn < -eps {
+                return Err(bad(format!(
+                    "edge {k} turns clockwise about the kernel: the outline is not star-shaped about it, counter-clockwise"
+                )));
+            }
+            winding += turn.atan2(a.dot(&b));
+        }
+        if winding > 2.0 * std::f64::consts::PI * (1.0 + 1e-9) {
+            return Err(bad(format!(
+                "the outline winds {:.3} times about the kernel",
+                winding / std::f64::consts::TAU
+            )));
+        }
+        Ok(())
     }
 
     /// The partition this cell belongs to.
@@ -146,6 +197,42 @@ impl Cell {
             }
         }
         winding != 0
+    }
+}
+
+/// The plain form a [`Cell`] is written in, read back through [`Cell::check_star`].
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Point2;
+
+    use super::CellKind;
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct CellData {
+        kind: CellKind,
+        kernel: Point2<f64>,
+        vertices: Vec<Point2<f64>>,
+    }
+
+    impl From<super::Cell> for CellData {
+        fn from(c: super::Cell) -> Self {
+            Self {
+                kind: c.kind,
+                kernel: c.kernel,
+                vertices: c.vertices,
+            }
+        }
+    }
+
+    impl TryFrom<CellData> for super::Cell {
+        type Error = crate::Error;
+
+        fn try_from(c: CellData) -> crate::Result<Self> {
+            let cell = Self::from_star_polygon(c.kind, c.kernel, c.vertices);
+            cell.check_star()?;
+            Ok(cell)
+        }
     }
 }
 

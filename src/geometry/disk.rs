@@ -17,6 +17,11 @@ use crate::error::{Result, ensure_finite_point, ensure_non_negative};
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "serde_repr::DiskData", into = "serde_repr::DiskData")
+)]
 pub struct Disk {
     center: Point2<f64>,
     radius: f64,
@@ -50,5 +55,35 @@ impl Disk {
     /// Whether `p` lies in the closed disk.
     pub fn contains(&self, p: &Point2<f64>) -> bool {
         (p - self.center).norm() <= self.radius
+    }
+}
+
+/// The plain form a [`Disk`] is written in and read back through [`Disk::new`].
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Point2;
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct DiskData {
+        center: Point2<f64>,
+        radius: f64,
+    }
+
+    impl From<super::Disk> for DiskData {
+        fn from(d: super::Disk) -> Self {
+            Self {
+                center: d.center,
+                radius: d.radius,
+            }
+        }
+    }
+
+    impl TryFrom<DiskData> for super::Disk {
+        type Error = crate::Error;
+
+        fn try_from(d: DiskData) -> crate::Result<Self> {
+            Self::new(d.center, d.radius)
+        }
     }
 }

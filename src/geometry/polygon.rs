@@ -27,6 +27,14 @@ use crate::error::{Error, Result, ensure_finite_point};
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::ConvexPolygonData",
+        into = "serde_repr::ConvexPolygonData"
+    )
+)]
 pub struct ConvexPolygon {
     vertices: Vec<Point2<f64>>,
     /// Unit inward normal of edge k (vertex k to k + 1), so that distance tests need no
@@ -568,6 +576,35 @@ pub(crate) fn signed_area2(points: impl Iterator<Item = Point2<f64>> + Clone) ->
         prev = Some(q);
     }
     sum
+}
+
+/// The plain form a [`ConvexPolygon`] is written in (its vertices) and read back through
+/// [`ConvexPolygon::new`], so a non-convex or degenerate outline is refused.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use nalgebra::Point2;
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ConvexPolygonData {
+        vertices: Vec<Point2<f64>>,
+    }
+
+    impl From<super::ConvexPolygon> for ConvexPolygonData {
+        fn from(p: super::ConvexPolygon) -> Self {
+            Self {
+                vertices: p.vertices,
+            }
+        }
+    }
+
+    impl TryFrom<ConvexPolygonData> for super::ConvexPolygon {
+        type Error = crate::Error;
+
+        fn try_from(p: ConvexPolygonData) -> crate::Result<Self> {
+            Self::new(p.vertices)
+        }
+    }
 }
 
 #[cfg(test)]

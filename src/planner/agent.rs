@@ -19,6 +19,7 @@ use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, clip_to_disk};
 
 /// Settings of an [`Agent`]. Every field has a documented default.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AgentOptions {
     /// The law's settings, as for [`GuaranteedCoverage`](super::GuaranteedCoverage): confidence,
     /// arc and moment tolerances, gains, speed limits, arrival tolerance, λ, filter options.
@@ -121,6 +122,7 @@ pub struct AgentInput<'a> {
 
 /// What an agent knew of one neighbour this period.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NeighbourStatus {
     /// Which robot.
     pub id: RobotId,
@@ -133,6 +135,7 @@ pub struct NeighbourStatus {
 
 /// What an agent knew and decided this period.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AgentReport {
     /// As a team planner reports each robot. `cell` is the cell steered by: gVᵢ, limited to
     /// what the communication range certifies.
@@ -157,6 +160,7 @@ pub struct AgentReport {
 
 /// An agent's answer for one period.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AgentOutput {
     /// The command for the next period.
     pub command: RobotCommand,
@@ -630,6 +634,48 @@ impl<D: Density + MaybeSync> Agent<D> {
             Localization::Slam(slam) => (slam.pose(), slam.pose_covariance()),
             Localization::External { pose, covariance } => (*pose, *covariance),
         }
+    }
+}
+
+/// A world that changes while the robot runs: a new density or new settings between periods.
+impl<D: Density> Agent<D> {
+    /// Plans with `density` from the next period on, keeping the filter, the momentum and the
+    /// neighbour table. Each robot of a team holds its own copy: give every agent the new
+    /// density at the same period, or their cells are drawn for different objectives.
+    ///
+    /// # Errors
+    /// As [`GuaranteedCoverage::set_density`](super::GuaranteedCoverage::set_density); the
+    /// agent then keeps its density.
+    pub fn set_density(&mut self, density: D) -> Result<()> {
+        super::changes::check_density(
+            &self.region,
+            &density,
+            self.options.coverage.moment_tolerance,
+        )?;
+        self.density = density;
+        Ok(())
+    }
+
+    /// New settings from the next period on, all or nothing: `coverage` as in
+    /// [`GuaranteedCoverage::set_options`](super::GuaranteedCoverage::set_options) (gains to the
+    /// running descent, momentum kept; filter options to the EKF-SLAM, belief and map kept;
+    /// an external localisation has no filter to change); `max_speed`, `clock_skew`,
+    /// `communication_range` and `unheard_radius` are read every period.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new); then nothing has changed.
+    pub fn set_options(&mut self, options: AgentOptions) -> Result<()> {
+        options.validate()?;
+        options.coverage.validate()?;
+        let tracker = UnicycleTracker::new(options.coverage.tracker)?;
+        // Both validated above, so neither call below can fail half-way.
+        self.descent.set_gains(options.coverage.gains)?;
+        if let Localization::Slam(filter) = &mut self.localization {
+            filter.set_options(options.coverage.slam)?;
+        }
+        self.tracker = tracker;
+        self.options = options;
+        Ok(())
     }
 }
 

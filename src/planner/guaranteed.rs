@@ -14,6 +14,7 @@ use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
 
 /// Settings of [`GuaranteedCoverage`]. Every field has a documented default.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GuaranteedCoverageOptions {
     /// Probability that a robot's true position lies in its disk. Default 0.99: the disk
     /// radius is $\sqrt{\chi^2_2(0.99)\thinspace \lambda_{\max}} \approx 3.03\sqrt{\lambda_{\max}}$, so
@@ -81,6 +82,7 @@ impl GuaranteedCoverageOptions {
         ensure_non_negative("arrival_tolerance", self.arrival_tolerance)?;
         self.gains.validate()?;
         UnicycleTracker::new(self.tracker)?;
+        self.slam.thresholds()?;
         Ok(())
     }
 }
@@ -340,6 +342,44 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             });
         }
         Ok(out)
+    }
+}
+
+/// A world that changes while the team runs: a new density or new settings between steps.
+impl<D: Density> GuaranteedCoverage<D> {
+    /// Plans with `density` from the next step on (a moving target, a map of interest that
+    /// was updated), keeping every robot's filter, momentum and last command.
+    ///
+    /// # Errors
+    /// The errors of [`moments`](crate::coverage::moments) (a NaN, infinite or negative
+    /// sample) or [`Error::InvalidParameter`] when the density's moments over the region
+    /// cannot be computed or its mass there is not finite; the planner then keeps its density.
+    pub fn set_density(&mut self, density: D) -> Result<()> {
+        super::changes::check_density(&self.region, &density, self.options.moment_tolerance)?;
+        self.density = density;
+        Ok(())
+    }
+
+    /// New settings from the next step on, all or nothing.
+    ///
+    /// How each takes effect: `confidence`, `arc_tolerance`, `moment_tolerance`,
+    /// `arrival_tolerance`, `use_landmarks` and `centroid_error_weight` are read every step,
+    /// so they simply apply to the next one; `tracker` replaces the unicycle tracker;
+    /// `gains` go to every robot's running descent, which keeps its momentum $w$ (the next
+    /// step is $\beta' w - \alpha' g$); `slam` goes to every robot's running filter, which
+    /// keeps its belief and map ([`EkfSlam::set_options`](crate::estimation::EkfSlam::set_options)).
+    /// Robots added later start with the new settings.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), and [`Error::InvalidParameter`] for bad filter probabilities;
+    /// then nothing has changed.
+    pub fn set_options(&mut self, options: GuaranteedCoverageOptions) -> Result<()> {
+        options.validate()?;
+        let tracker = UnicycleTracker::new(options.tracker)?;
+        self.team.set_options(options.slam, options.gains)?;
+        self.tracker = tracker;
+        self.options = options;
+        Ok(())
     }
 }
 

@@ -14,6 +14,7 @@ use crate::geometry::{ConvexPolygon, Disk, Partitioner};
 
 /// Settings of [`Lloyd`].
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LloydOptions {
     /// Fraction of the way to the centroid taken per step, $k$ in
     /// $p \leftarrow p + k (c_{V_i} - p)$. Default 0.3, the same step size as
@@ -46,6 +47,17 @@ impl Default for LloydOptions {
             use_landmarks: true,
             slam: SlamOptions::default(),
         }
+    }
+}
+
+impl LloydOptions {
+    /// Checks every setting; returns the tracker the limits give.
+    fn validate(&self) -> Result<UnicycleTracker> {
+        ensure_positive("gain", self.gain)?;
+        ensure_positive("moment_tolerance", self.moment_tolerance)?;
+        ensure_non_negative("arrival_tolerance", self.arrival_tolerance)?;
+        self.slam.thresholds()?;
+        UnicycleTracker::new(self.tracker)
     }
 }
 
@@ -97,10 +109,7 @@ impl<D: Density> Lloyd<D> {
         sensor: RangeBearing,
         options: LloydOptions,
     ) -> Result<Self> {
-        ensure_positive("gain", options.gain)?;
-        ensure_positive("moment_tolerance", options.moment_tolerance)?;
-        ensure_non_negative("arrival_tolerance", options.arrival_tolerance)?;
-        let tracker = UnicycleTracker::new(options.tracker)?;
+        let tracker = options.validate()?;
         Ok(Self {
             region,
             density,
@@ -224,5 +233,40 @@ impl<D: Density> Lloyd<D> {
             });
         }
         Ok(out)
+    }
+}
+
+/// A world that changes while the team runs: a new density or new settings between steps.
+impl<D: Density> Lloyd<D> {
+    /// Plans with `density` from the next step on, keeping every robot's filter and last
+    /// command.
+    ///
+    /// # Errors
+    /// As [`GuaranteedCoverage::set_density`](super::GuaranteedCoverage::set_density); the
+    /// planner then keeps its density.
+    pub fn set_density(&mut self, density: D) -> Result<()> {
+        super::changes::check_density(&self.region, &density, self.options.moment_tolerance)?;
+        self.density = density;
+        Ok(())
+    }
+
+    /// New settings from the next step on, all or nothing: `gain` goes to every robot's
+    /// descent, `slam` to every robot's running filter (belief and map kept), `tracker`
+    /// replaces the tracker, and the tolerances and `use_landmarks` are read every step.
+    /// Robots added later start with the new settings.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), and [`Error::InvalidParameter`](crate::Error::InvalidParameter)
+    /// for bad filter probabilities; then nothing has changed.
+    pub fn set_options(&mut self, options: LloydOptions) -> Result<()> {
+        let tracker = options.validate()?;
+        let gains = MomentumGains {
+            step_size: options.gain,
+            ..self.gains()
+        };
+        self.team.set_options(options.slam, gains)?;
+        self.tracker = tracker;
+        self.options = options;
+        Ok(())
     }
 }

@@ -23,6 +23,7 @@
 //! last command it was sent, its report says `missing`, and it is still commanded.
 
 mod agent;
+mod changes;
 mod guaranteed;
 mod law;
 mod lloyd;
@@ -43,29 +44,51 @@ pub use step::{RobotCommand, RobotId, RobotInput, RobotReport, StepInput, StepOu
 
 use crate::error::Result;
 
-/// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
-/// [`GuaranteedCoverage`] to be a [`Planner`].
+/// The bound a density needs for [`GuaranteedCoverage`] and [`Agent`] to plan: `Sync`, in
+/// every configuration of the crate.
 ///
-/// With `parallel`, the per-robot work of a step (filters and partition from 64 robots up;
-/// moments, bound, gradient always) runs on rayon's
-/// threads, which share the density. Note that enabling the feature thus adds a `Sync`
-/// requirement on densities (every density of this crate, and the simulator's boxed
-/// scenario density, is `Sync`).
-#[cfg(feature = "parallel")]
+/// With the `parallel` feature the per-robot work of a step (filters and partition from 64
+/// robots up; moments, bound, gradient always) runs on rayon's threads, which share the
+/// density by reference. The bound used to apply with that feature only, so a crate that
+/// compiled without it stopped compiling as soon as any other crate in the build turned it
+/// on: the feature was not additive. Now the bound is the same whatever the features (the
+/// name is the old one, kept so that code naming it still compiles). Densities are plain data,
+/// so this costs nothing: every density of this crate, a [`sim::BoxedDensity`](crate::sim),
+/// and an [`FnDensity`](crate::coverage::FnDensity) over a closure that captures only `Sync`
+/// values all qualify; a closure that captures an `Rc` or a `Cell` does not, with or without
+/// `parallel`.
+///
+/// A generic function over densities therefore names `Sync`, and compiles the same with any
+/// features; without the bound it is refused in every configuration:
+///
+/// ```compile_fail
+/// use coverage_control::coverage::Density;
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::ConvexPolygon;
+/// use coverage_control::planner::{GuaranteedCoverage, GuaranteedCoverageOptions, Planner};
+///
+/// fn planner<D: Density>(region: ConvexPolygon, density: D, motion: Unicycle, sensor: RangeBearing)
+///     -> Box<dyn Planner> // `D: Sync` is missing
+/// where D: 'static {
+///     let options = GuaranteedCoverageOptions::default();
+///     Box::new(GuaranteedCoverage::new(region, density, motion, sensor, options).unwrap())
+/// }
+/// ```
+///
+/// ```
+/// # use coverage_control::coverage::Density;
+/// # use coverage_control::estimation::{RangeBearing, Unicycle};
+/// # use coverage_control::geometry::ConvexPolygon;
+/// # use coverage_control::planner::{GuaranteedCoverage, GuaranteedCoverageOptions, Planner};
+/// fn planner<D: Density + Sync>(region: ConvexPolygon, density: D, motion: Unicycle, sensor: RangeBearing)
+///     -> Box<dyn Planner>
+/// where D: 'static {
+///     let options = GuaranteedCoverageOptions::default();
+///     Box::new(GuaranteedCoverage::new(region, density, motion, sensor, options).unwrap())
+/// }
+/// ```
 pub trait MaybeSync: Sync {}
-#[cfg(feature = "parallel")]
 impl<T: Sync + ?Sized> MaybeSync for T {}
-
-/// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
-/// [`GuaranteedCoverage`] to be a [`Planner`].
-///
-/// With `parallel`, the per-robot work of a step (filters and partition from 64 robots up;
-/// moments, bound, gradient always) runs on rayon's
-/// threads, which share the density; without it, nothing is required.
-#[cfg(not(feature = "parallel"))]
-pub trait MaybeSync {}
-#[cfg(not(feature = "parallel"))]
-impl<T: ?Sized> MaybeSync for T {}
 
 /// A coverage planner for a team, driven one control period at a time.
 ///

@@ -10,6 +10,7 @@ pub type RobotId = u32;
 
 /// One robot's own data for one control period.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotInput {
     /// Which robot.
     pub id: RobotId,
@@ -33,6 +34,7 @@ impl RobotInput {
 
 /// Everything a [`Planner`](super::Planner) needs for one step.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StepInput {
     /// The control period that just ended, in seconds (> 0).
     pub dt: f64,
@@ -44,6 +46,7 @@ pub struct StepInput {
 
 /// The command for one robot for the next period.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotCommand {
     /// Which robot.
     pub id: RobotId,
@@ -64,6 +67,7 @@ impl RobotCommand {
 
 /// What a planner knows and decided about one robot this step.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotReport {
     /// Which robot.
     pub id: RobotId,
@@ -103,6 +107,7 @@ pub struct RobotReport {
 
 /// A planner's answer for one step.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StepOutput {
     /// One command per robot: the input's robots in input order, then the robots the input
     /// left out, in the order they joined the team.

@@ -7,6 +7,7 @@ use crate::planner::RobotReport;
 
 /// One step of a run: the truth, what the planner believed, and the costs.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StepRecord {
     /// True poses at the start of the step, in robot order.
     pub true_poses: Vec<Vector3<f64>>,
@@ -60,6 +61,7 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 
 /// The record of one run of a planner in a [`World`](super::World).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct History {
     /// The planner's [`name`](crate::planner::Planner::name).
     pub planner: String,
@@ -125,5 +127,71 @@ impl History {
         } else {
             hits as f64 / n as f64
         }
+    }
+}
+
+#[cfg(feature = "serde")]
+#[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
+impl History {
+    /// The run as JSON, to be stored and later read back by [`from_json`](Self::from_json)
+    /// (for instance to draw it again without re-running it).
+    ///
+    /// Every field is written: the per-step records and the last step's reports with their
+    /// cells. JSON has no NaN or infinity, so a history holding one (none that
+    /// [`run`](super::run) records does) is refused rather than written as something that
+    /// would not load.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when the history holds a
+    /// value JSON cannot carry.
+    ///
+    /// ```
+    /// use coverage_control::coverage::Uniform;
+    /// use coverage_control::estimation::{RangeBearing, Unicycle};
+    /// use coverage_control::geometry::ConvexPolygon;
+    /// use coverage_control::planner::{Lloyd, LloydOptions, Planner};
+    /// use coverage_control::sim::{History, World, run};
+    /// use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
+    ///
+    /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0))?;
+    /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+    /// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)?;
+    /// let mut world = World::new(region.clone(), vec![Point2::new(2.0, 2.0)], motion.clone(), sensor.clone(), 1)?;
+    /// let mut planner = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
+    /// for (id, (x, y)) in [(0, (0.5, 0.5)), (1, (0.6, 3.0))] {
+    ///     world.add_robot(id, Vector3::new(x, y, 0.0))?;
+    ///     planner.add_robot(id, Vector3::new(x, y, 0.0), Matrix3::zeros())?;
+    /// }
+    /// let history = run(&mut world, &mut planner, &Uniform::new(), 5, 0.1)?;
+    /// let json = history.to_json()?;
+    /// assert_eq!(History::from_json(&json)?, history);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn to_json(&self) -> crate::Result<String> {
+        let refuse = |reason: String| crate::Error::InvalidParameter {
+            name: "history".into(),
+            reason,
+        };
+        let json = serde_json::to_string(self).map_err(|e| refuse(e.to_string()))?;
+        // serde_json writes a non-finite float as `null`, which no float field reads back:
+        // reading the text once proves it loads.
+        serde_json::from_str::<History>(&json)
+            .map_err(|e| refuse(format!("it holds a value JSON cannot carry ({e})")))?;
+        Ok(json)
+    }
+
+    /// Reads a history written by [`to_json`](Self::to_json).
+    ///
+    /// Values are validated as they are read: a disk of negative radius, a cell that is not
+    /// star-shaped about its kernel, a missing field are all refused (fields this version does
+    /// not know are skipped).
+    ///
+    /// # Errors
+    /// [`Error::Decode`](crate::Error::Decode) naming what was wrong and where.
+    pub fn from_json(json: &str) -> crate::Result<Self> {
+        serde_json::from_str(json).map_err(|e| crate::Error::Decode {
+            what: "history JSON".into(),
+            reason: e.to_string(),
+        })
     }
 }

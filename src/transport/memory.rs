@@ -12,6 +12,7 @@ use crate::planner::{DiskMessage, RobotId};
 
 /// How a [`MemoryBus`] delivers messages.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BusOptions {
     /// Seconds between a publication and its delivery, on the bus's clock
     /// ([`MemoryBus::set_time`]); finite and ≥ 0.

@@ -58,6 +58,7 @@ use crate::planner::{DiskMessage, RobotId};
 /// Where a robot's Zenoh session listens and which peers (or router) it connects to, as
 /// Zenoh endpoints (`tcp/HOST:PORT`; the build has the TCP link only).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ZenohEndpoints {
     /// Endpoints to listen on, e.g. `tcp/0.0.0.0:7447`, or `tcp/127.0.0.1:0` for any free
     /// port (then no one can be told to connect to it).
