@@ -76,12 +76,60 @@
 //!
 //! ## Features
 //!
+//! Every feature is additive: turning one on adds items and never changes what other code
+//! must satisfy. In particular a planner's density must be `Sync` in every configuration
+//! ([`planner::MaybeSync`]), not only with `parallel`.
+//!
 //! - `scenario` (default): [`sim::Scenario`] files in TOML (serde + toml).
-//! - `parallel`: per-robot work of a planner step spread over threads (rayon).
-//! - `serde`: serde derives and a compact binary encoding (postcard) for
-//!   [`planner::DiskMessage`].
+//! - `parallel`: per-robot work of a planner step spread over threads (rayon); results are
+//!   the same as on one thread.
+//! - `serde`: `Serialize` and `Deserialize` on the public data types (below), the compact
+//!   binary encoding of [`planner::DiskMessage`] (postcard), and a recorded run as JSON
+//!   ([`sim::History::to_json`], [`sim::History::from_json`]).
 //! - `zenoh`: [`transport`]'s Zenoh implementation, robots exchanging disks over Zenoh
 //!   (implies `serde`).
+//!
+//! ### What `serde` covers
+//!
+//! - geometry: [`Disk`], [`ConvexPolygon`], [`Cell`], [`CellKind`];
+//! - densities and moments: [`coverage::Uniform`], [`coverage::Gaussian`],
+//!   [`coverage::GaussianMixture`], [`coverage::GridDensity`], [`Moments`];
+//! - estimation: [`Observation`], [`Unicycle`], [`RangeBearing`] and their mode enums,
+//!   [`SlamOptions`], [`estimation::Linearization`], [`estimation::AssociationMode`], the
+//!   update reports ([`estimation::UpdateReport`], [`estimation::Association`],
+//!   [`estimation::Rejection`], [`estimation::Advance`]) and the noise fits'
+//!   inputs, options and results;
+//! - control: [`control::MomentumGains`], [`control::TrackerLimits`], [`MomentumDescent`]
+//!   (gains and running step), [`UnicycleTracker`];
+//! - planner: every options struct ([`planner::GuaranteedCoverageOptions`],
+//!   [`planner::LloydOptions`], [`planner::AgentOptions`]), [`StepInput`],
+//!   [`planner::RobotInput`], [`StepOutput`], [`planner::RobotCommand`],
+//!   [`planner::RobotReport`], [`planner::AgentOutput`], [`planner::AgentReport`],
+//!   [`planner::NeighbourStatus`], [`planner::DiskMessage`];
+//! - sim and transport: [`sim::History`], [`sim::StepRecord`], [`transport::BusOptions`],
+//!   `transport::zenoh::ZenohEndpoints` (with `zenoh`).
+//!
+//! A type with an invariant is written in a plain form (a polygon as its vertices, a Gaussian
+//! as mean, covariance and peak, a model as its noise and settings) and read back through
+//! its own validating constructor, so bad data is a deserialization error, never an invalid
+//! value: a non-convex or degenerate polygon, a negative or NaN radius, a covariance that is
+//! not symmetric positive definite, a cell that is not star-shaped about its kernel, moments
+//! with a negative mass. These plain forms refuse unknown fields. A Gaussian is rebuilt from
+//! its covariance, so its Cholesky factor may differ in the last bits after a round trip;
+//! every other type comes back bit for bit (JSON included). JSON has no infinity: the fields
+//! that may be unbounded (`MomentumGains::max_step`, `RangeBearing`'s maximum range,
+//! `SlamOptions::max_measurement_lag`) are written as `"inf"` in human-readable formats.
+//!
+//! Left out on purpose: the planners and the filter ([`GuaranteedCoverage`], [`Lloyd`],
+//! [`planner::Agent`], [`EkfSlam`], [`planner::Localization`], which holds one, and
+//! [`estimation::InnovationMonitor`]): they are running state over a generic density or
+//! model with scratch space and internal bookkeeping, not data, and a faithful copy would
+//! freeze their internals into a format (rebuild them from serialized options, models and
+//! regions instead); [`coverage::FnDensity`], which holds a closure; [`Partitioner`]
+//! (scratch buffers only); [`sim::World`] (its random generator's state is not portable);
+//! the borrowed views [`planner::AgentInput`] and [`planner::LocalizationInput`] (serialize
+//! the owned parts, the observations and messages); the transports (live connections); and
+//! [`Error`].
 //!
 //! ## Running on a real team
 //!
