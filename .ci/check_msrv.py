@@ -17,7 +17,11 @@ meta = json.loads(
         ["cargo", "metadata", "--format-version", "1", "--locked", "--all-features"], text=True
     )
 )
-ours = next(p for p in meta["packages"] if p["id"] in meta["workspace_members"])
+ours = next(
+    p
+    for p in meta["packages"]
+    if p["id"] in meta["workspace_members"] and p["name"] == "coverage-control"
+)
 declared = parse(ours["rust_version"])
 resolve = {n["id"]: n for n in meta["resolve"]["nodes"]}
 
