@@ -114,7 +114,11 @@
 //! its own validating constructor, so bad data is a deserialization error, never an invalid
 //! value: a non-convex or degenerate polygon, a negative or NaN radius, a covariance that is
 //! not symmetric positive definite, a cell that is not star-shaped about its kernel, moments
-//! with a negative mass. These plain forms refuse unknown fields. A Gaussian is rebuilt from
+//! with a negative mass. These plain forms refuse unknown fields. Types whose fields are all
+//! public (the options structs, [`planner::DiskMessage`], the step inputs) are read as
+//! written, since any value of them can be built in code anyway; they are validated where
+//! they are used (`new`, `set_options`, `step`; an agent counts an invalid message and
+//! ignores it). A Gaussian is rebuilt from
 //! its covariance, so its Cholesky factor may differ in the last bits after a round trip;
 //! every other type comes back bit for bit (JSON included). JSON has no infinity: the fields
 //! that may be unbounded (`MomentumGains::max_step`, `RangeBearing`'s maximum range,
