@@ -6,7 +6,7 @@
 
 use std::hint::black_box;
 
-use coverage_control::geometry::{ConvexPolygon, Disk, Partitioner};
+use coverage_control::geometry::{ConvexPolygon, Disk, Partitioner, power_cells_into};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use geo::{Voronoi, VoronoiClip, VoronoiParams};
 use nalgebra::Point2;
@@ -143,5 +143,35 @@ fn against_geo(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, partitions, against_geo, planner_step);
+/// Power cells into reused cells at 100 and 1,000 sites: the Voronoi scenario with weights
+/// $-r^2$ (the radii squared, a spread like the planner's $-\operatorname{tr}\Sigma$), and the
+/// team Voronoi of the same sites for comparison.
+fn power(c: &mut Criterion) {
+    let mut group = c.benchmark_group("power");
+    group.sample_size(10);
+    for n in [100, 1_000] {
+        let (region, disks) = scenario(n);
+        let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
+        let weights: Vec<f64> = disks.iter().map(|d| -d.radius() * d.radius()).collect();
+        let mut cells = Vec::new();
+        group.bench_with_input(BenchmarkId::new("power_into", n), &n, |b, _| {
+            b.iter(|| {
+                power_cells_into(&region, &sites, &weights, &mut cells).expect("ok");
+                black_box(&cells);
+            })
+        });
+        let mut p = Partitioner::new();
+        let mut voronoi = Vec::new();
+        group.bench_with_input(BenchmarkId::new("voronoi_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.voronoi_cells_into(&region, &sites, &mut voronoi)
+                    .expect("ok");
+                black_box(&voronoi);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, partitions, against_geo, planner_step, power);
 criterion_main!(benches);

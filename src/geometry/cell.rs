@@ -13,6 +13,9 @@ pub enum CellKind {
     Guaranteed,
     /// Dual-guaranteed Voronoi cell dgVᵢ: points possibly closer to robot i.
     DualGuaranteed,
+    /// Power (Laguerre) cell of a weighted site, convex
+    /// ([`power_cells`](crate::geometry::power_cells)).
+    Power,
 }
 
 /// One robot's cell: a simple polygon, star-shaped about its [`kernel`](Cell::kernel) point.
@@ -54,6 +57,11 @@ impl Cell {
         self.kernel = kernel;
         self.vertices.clear();
         &mut self.vertices
+    }
+
+    /// Moves the kernel (to a point from which the whole cell is visible).
+    pub(crate) fn set_kernel(&mut self, kernel: Point2<f64>) {
+        self.kernel = kernel;
     }
 
     /// The partition this cell belongs to.

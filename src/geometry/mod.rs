@@ -27,6 +27,8 @@ mod envelope;
 mod parry_glue;
 mod partition;
 mod polygon;
+mod power;
+mod shrink;
 
 pub use cell::{Cell, CellKind};
 pub use disk::Disk;
@@ -37,3 +39,5 @@ pub use partition::{
 };
 pub use polygon::ConvexPolygon;
 pub(crate) use polygon::point_set_diameter;
+pub use power::{power_cell, power_cells, power_cells_into};
+pub use shrink::{convex_depth, shrink_convex};

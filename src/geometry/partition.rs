@@ -273,7 +273,7 @@ fn check_team(
 }
 
 /// The first part of [`check_team`]: non-empty, finite, in the region.
-fn check_placed(
+pub(crate) fn check_placed(
     region: &ConvexPolygon,
     centers: impl ExactSizeIterator<Item = Point2<f64>>,
 ) -> Result<()> {
@@ -298,7 +298,7 @@ fn check_placed(
 
 /// The second part of [`check_team`]: no two centres within [`coincident_eps`] of each
 /// other (the pair reported is the lowest first index, then the lowest second).
-fn check_distinct(
+pub(crate) fn check_distinct(
     region: &ConvexPolygon,
     centers: impl Iterator<Item = Point2<f64>>,
 ) -> Result<()> {
@@ -339,7 +339,7 @@ pub(crate) fn within(p: &Point2<f64>, q: &Point2<f64>, eps: f64) -> bool {
     m <= eps && (m == 0.0 || m * (d / m).norm() <= eps)
 }
 
-fn check_index(index: usize, len: usize) -> Result<()> {
+pub(crate) fn check_index(index: usize, len: usize) -> Result<()> {
     if index >= len {
         return Err(Error::IndexOutOfRange {
             what: "robots".into(),
