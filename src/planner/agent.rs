@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 
 use super::MaybeSync;
+use super::coverage_law::CoverageLaw;
 use super::guaranteed::GuaranteedCoverageOptions;
 use super::law::{Shared, law_gradient, steer};
 use super::message::DiskMessage;
@@ -15,13 +16,14 @@ use crate::control::{MomentumDescent, UnicycleTracker};
 use crate::coverage::Density;
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
 use crate::estimation::{Association, EkfSlam, Observation, Snapshot, uncertainty_radius};
-use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, clip_to_disk};
+use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, clip_to_disk, power_cell};
 
 /// Settings of an [`Agent`]. Every field has a documented default.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentOptions {
     /// The law's settings, as for [`GuaranteedCoverage`](super::GuaranteedCoverage): confidence,
-    /// arc and moment tolerances, gains, speed limits, arrival tolerance, λ, filter options.
+    /// arc and moment tolerances, gains, speed limits, arrival tolerance, λ, filter options,
+    /// the law ([`CoverageLaw`](super::CoverageLaw)) and this robot's body radius.
     pub coverage: GuaranteedCoverageOptions,
     /// An upper bound on this robot's true speed, slip included (region units per second),
     /// broadcast so that neighbours can grow its disk while its messages are late. Default
@@ -525,8 +527,12 @@ impl<D: Density + MaybeSync> Agent<D> {
         let mut status = Vec::with_capacity(self.neighbours.len());
         let mut centres = Vec::with_capacity(self.neighbours.len() + 1);
         let mut radii = Vec::with_capacity(self.neighbours.len() + 1);
+        // Power weights −tr Σ (position block), from the broadcast covariances.
+        let mut weights = Vec::with_capacity(self.neighbours.len() + 1);
+        let position_covariance: Matrix2<f64> = own.pose_covariance.fixed_view::<2, 2>(0, 0).into();
         centres.push(own.center);
         radii.push(own.radius);
+        weights.push(-position_covariance.trace());
         for m in self.neighbours.values() {
             let r = m.grown_radius(own.now, skew)?;
             status.push(NeighbourStatus {
@@ -536,6 +542,7 @@ impl<D: Density + MaybeSync> Agent<D> {
             });
             centres.push(m.center);
             radii.push(r);
+            weights.push(-m.position_covariance.trace());
         }
         let (sites, moved) = partition_sites(&self.region, centres.into_iter())?;
         let disks = sites
@@ -561,8 +568,10 @@ impl<D: Density + MaybeSync> Agent<D> {
             certified = false;
             gv = clip_to_disk(&gv, &Disk::new(disks[0].center(), limit.max(0.0))?, tol)?;
         }
-        // A robot with an empty gV heads for its Voronoi cell's centroid (limited likewise).
-        let voronoi = if gv.is_empty() {
+        let safe_power = options.law == CoverageLaw::SafePower;
+        // Under the paper's law a robot with an empty gV heads for its Voronoi cell's centroid
+        // (limited likewise).
+        let voronoi = if !safe_power && gv.is_empty() {
             let mut cell = self.partitioner.voronoi_cell(0, &self.region, &sites)?;
             if let Some(limit) = certified_radius
                 && extent(&cell, &sites[0]) > limit
@@ -574,16 +583,29 @@ impl<D: Density + MaybeSync> Agent<D> {
             None
         };
 
+        let power = if safe_power {
+            Some(vec![power_cell(0, &self.region, &sites, &weights)?])
+        } else {
+            None
+        };
+
         // The law.
-        let position_covariance: Matrix2<f64> = own.pose_covariance.fixed_view::<2, 2>(0, 0).into();
         let shared = Shared {
             region: &self.region,
             density: &self.density,
             options,
             disks: &disks,
             voronoi: voronoi.as_deref(),
+            power: power.as_deref(),
         };
-        let share = shared.share(&mut self.partitioner, 0, &gv, &dgv, &position_covariance)?;
+        let share = shared.share(
+            &mut self.partitioner,
+            0,
+            &gv,
+            &dgv,
+            &position_covariance,
+            options.body_radius,
+        )?;
         let gradient = law_gradient(&self.descent, disks[0].center(), &share);
         let command = steer(
             self.id,
@@ -591,6 +613,7 @@ impl<D: Density + MaybeSync> Agent<D> {
             &own.pose,
             &self.tracker,
             &gradient,
+            share.step_limit,
             options.arrival_tolerance,
             own.dt,
         )?;

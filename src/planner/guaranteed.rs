@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Point2, Vector3};
 
+use super::coverage_law::CoverageLaw;
 use super::law::{Share, Shared, law_gradient, shares, steer};
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
@@ -10,7 +11,7 @@ use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{DEFAULT_REL_TOL, Density};
 use crate::error::{Error, Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
-use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
+use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, power_cells_into};
 
 /// Settings of [`GuaranteedCoverage`]. Every field has a documented default.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +50,14 @@ pub struct GuaranteedCoverageOptions {
     pub centroid_error_weight: f64,
     /// Association and gating of the filters.
     pub slam: SlamOptions,
+    /// The law steered by. Default [`CoverageLaw::Paper`], the paper's; see [`CoverageLaw`]
+    /// for [`CoverageLaw::SafePower`].
+    pub law: CoverageLaw,
+    /// Body radius $b_i$ of every robot added from now on (region units), the margin
+    /// [`CoverageLaw::SafePower`] keeps from the edges of gVᵢ on top of the disk radius; a
+    /// robot's own is set with [`GuaranteedCoverage::set_body_radius`]. Default 0 (point
+    /// robots). Unused by [`CoverageLaw::Paper`].
+    pub body_radius: f64,
 }
 
 impl Default for GuaranteedCoverageOptions {
@@ -63,6 +72,8 @@ impl Default for GuaranteedCoverageOptions {
             use_landmarks: true,
             centroid_error_weight: 0.0,
             slam: SlamOptions::default(),
+            law: CoverageLaw::Paper,
+            body_radius: 0.0,
         }
     }
 }
@@ -79,6 +90,7 @@ impl GuaranteedCoverageOptions {
         ensure_positive("moment_tolerance", self.moment_tolerance)?;
         ensure_non_negative("centroid_error_weight", self.centroid_error_weight)?;
         ensure_non_negative("arrival_tolerance", self.arrival_tolerance)?;
+        ensure_non_negative("body_radius", self.body_radius)?;
         self.gains.validate()?;
         UnicycleTracker::new(self.tracker)?;
         Ok(())
@@ -106,6 +118,11 @@ impl GuaranteedCoverageOptions {
 /// 5. [`MomentumDescent`](crate::control::MomentumDescent) turns the gradient into a step
 ///    $w$, clipped to the speed limit times `dt`; the desired velocity $w/\Delta t$ goes
 ///    through [`UnicycleTracker`] to $(v, \omega)$.
+///
+/// That is [`CoverageLaw::Paper`], the default. With [`GuaranteedCoverageOptions::law`] =
+/// [`CoverageLaw::SafePower`] step 4 instead descends the expected cost over the power cells
+/// of the means and step 5 keeps each step inside gVᵢ shrunk by the disk and body radius
+/// (no collisions while the disks hold); see [`CoverageLaw`].
 ///
 /// A robot whose gV cell is empty (its disk meets a neighbour's) has no guaranteed centroid to
 /// steer to; it falls back to the centroid of its ordinary Voronoi cell about the disk
@@ -152,6 +169,8 @@ pub struct GuaranteedCoverage<D> {
     partitioner: Partitioner,
     gv: Vec<Cell>,
     dgv: Vec<Cell>,
+    /// The power cells of the last step (under [`CoverageLaw::SafePower`]), reused.
+    power: Vec<Cell>,
 }
 
 impl<D: Density> GuaranteedCoverage<D> {
@@ -179,6 +198,7 @@ impl<D: Density> GuaranteedCoverage<D> {
             partitioner: Partitioner::new(),
             gv: Vec::new(),
             dgv: Vec::new(),
+            power: Vec::new(),
         })
     }
 
@@ -195,6 +215,17 @@ impl<D: Density> GuaranteedCoverage<D> {
     /// The density.
     pub fn density(&self) -> &D {
         &self.density
+    }
+
+    /// Sets robot `id`'s body radius $b_i$ (region units), which
+    /// [`CoverageLaw::SafePower`] keeps between the robot's reachable disk and the edges of its
+    /// gV cell; a robot starts with [`GuaranteedCoverageOptions::body_radius`].
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `id` is not in the team, [`Error::NonFinite`] or
+    /// [`Error::Negative`] for a bad radius; nothing changes then.
+    pub fn set_body_radius(&mut self, id: RobotId, radius: f64) -> Result<()> {
+        self.team.set_body_radius(id, radius)
     }
 
     /// Robot `id`'s filter, if it is in the team.
@@ -230,7 +261,8 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
             &self.sensor,
             self.options.slam,
             self.options.gains,
-        )
+        )?;
+        self.team.set_body_radius(id, self.options.body_radius)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {
@@ -284,8 +316,23 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             .iter()
             .map(|e| self.team.members[e.member].slam.position_covariance())
             .collect();
-        // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty.
-        let voronoi = if gv.iter().any(Cell::is_empty) {
+        let body_radii: Vec<f64> = estimates
+            .iter()
+            .map(|e| self.team.members[e.member].body_radius)
+            .collect();
+        let safe_power = self.options.law == CoverageLaw::SafePower;
+        let mut power = std::mem::take(&mut self.power);
+        if safe_power {
+            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
+            let weights: Vec<f64> = covariances.iter().map(|c| -c.trace()).collect();
+            if let Err(e) = power_cells_into(&self.region, &sites, &weights, &mut power) {
+                self.power = power;
+                return Err(e);
+            }
+        }
+        // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty
+        // (the paper's law only).
+        let voronoi = if !safe_power && gv.iter().any(Cell::is_empty) {
             let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
             Some(self.partitioner.voronoi_cells(&self.region, &sites)?)
         } else {
@@ -297,8 +344,18 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             options: &self.options,
             disks,
             voronoi: voronoi.as_deref(),
+            power: safe_power.then_some(power.as_slice()),
         };
-        let shares = shares(&shared, &mut self.partitioner, gv, dgv, &covariances)?;
+        let shares = shares(
+            &shared,
+            &mut self.partitioner,
+            gv,
+            dgv,
+            &covariances,
+            &body_radii,
+        );
+        self.power = power;
+        let shares = shares?;
         let mut out = StepOutput::default();
         for (i, (e, share)) in estimates.iter().zip(shares).enumerate() {
             let member = &mut self.team.members[e.member];
@@ -308,6 +365,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 expected,
                 centroid,
                 target,
+                step_limit,
                 ..
             } = share;
             let command = steer(
@@ -316,6 +374,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 &member.slam.pose(),
                 &self.tracker,
                 &gradient,
+                step_limit,
                 self.options.arrival_tolerance,
                 input.dt,
             )?;

@@ -1,10 +1,11 @@
-//! The paper's per-robot law, once: from a robot's cells to its share of the objective, its
-//! target and its command. [`GuaranteedCoverage`](super::GuaranteedCoverage) runs it for a whole
+//! The per-robot law, once (the paper's, or [`CoverageLaw::SafePower`]): from a robot's
+//! cells to its share of the objective, its target, its step limit and its command. [`GuaranteedCoverage`](super::GuaranteedCoverage) runs it for a whole
 //! team from one partition; [`Agent`](super::Agent) runs it on board from its own cells.
 
 use nalgebra::{Point2, Vector2, Vector3};
 
 use super::MaybeSync;
+use super::coverage_law::CoverageLaw;
 use super::guaranteed::GuaranteedCoverageOptions;
 use super::step::{RobotCommand, RobotId};
 use crate::control::{MomentumDescent, UnicycleTracker};
@@ -13,7 +14,7 @@ use crate::coverage::{
     moments_with_tolerance,
 };
 use crate::error::Result;
-use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
+use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner, convex_depth, shrink_convex};
 
 /// What the per-robot work of a step reads: shared, immutable, so robots can be processed on
 /// any thread.
@@ -25,6 +26,18 @@ pub(crate) struct Shared<'a, D> {
     /// The team's ordinary Voronoi cells about the disk centres, computed once in a step in
     /// which some robot's gV cell is empty (its fallback target).
     pub voronoi: Option<&'a [Cell]>,
+    /// Under [`CoverageLaw::SafePower`], the power cells of the disk centres, index-aligned
+    /// with `disks` (robot `i`'s at `i`; an on-board agent passes its own alone, at 0).
+    pub power: Option<&'a [Cell]>,
+}
+
+/// What a law makes of robot `i`'s cells: the parts of its [`Share`] that differ by law.
+struct Aim {
+    gv_mass: f64,
+    expected: f64,
+    centroid: Option<Point2<f64>>,
+    target: Point2<f64>,
+    step_limit: Option<f64>,
 }
 
 /// One robot's coverage quantities for a step (everything but the momentum update).
@@ -35,6 +48,9 @@ pub(crate) struct Share {
     pub target: Point2<f64>,
     /// λ times the gradient of the Proposition 1 bound (zero when λ = 0).
     pub bound_gradient: Vector2<f64>,
+    /// The longest step allowed this period besides the speed limit (`None`: the speed limit
+    /// alone, as in the paper's law).
+    pub step_limit: Option<f64>,
 }
 
 impl<D: Density> Shared<'_, D> {
@@ -48,7 +64,8 @@ impl<D: Density> Shared<'_, D> {
         mass_with_tolerance(cell, self.density, self.options.moment_tolerance)
     }
 
-    /// Robot `i`'s share of step 4 from its cells, position covariance and look-ahead point.
+    /// Robot `i`'s share of step 4 from its cells, position covariance and body radius, by
+    /// the options' law.
     pub fn share(
         &self,
         partitioner: &mut Partitioner,
@@ -56,16 +73,14 @@ impl<D: Density> Shared<'_, D> {
         gv: &Cell,
         dgv: &Cell,
         covariance: &nalgebra::Matrix2<f64>,
+        body_radius: f64,
     ) -> Result<Share> {
-        let (mg, md) = (self.moments(gv)?, self.mass(dgv)?);
-        let bound = centroid_error_bound_from_masses(mg.mass(), md, dgv.diameter())?;
         let mean = self.disks[i].center();
-        let expected = expected_cell_cost(&mg, &mean, covariance)?;
-        let centroid = mg.centroid();
-        let target = match centroid {
-            Some(c) => c,
-            None => self.fallback_target(i)?.unwrap_or(mean),
+        let aim = match self.options.law {
+            CoverageLaw::Paper => self.paper_aim(i, gv, &mean, covariance)?,
+            CoverageLaw::SafePower => self.safe_power_aim(i, gv, &mean, covariance, body_radius)?,
         };
+        let bound = centroid_error_bound_from_masses(aim.gv_mass, self.mass(dgv)?, dgv.diameter())?;
         let lambda = self.options.centroid_error_weight;
         let bound_gradient = if lambda > 0.0 {
             self.bound_gradient(partitioner, i, bound)? * lambda
@@ -74,10 +89,75 @@ impl<D: Density> Shared<'_, D> {
         };
         Ok(Share {
             bound,
-            expected,
+            expected: aim.expected,
+            centroid: aim.centroid,
+            target: aim.target,
+            bound_gradient,
+            step_limit: aim.step_limit,
+        })
+    }
+
+    /// The paper's law: the gV centroid, the speed limit alone.
+    fn paper_aim(
+        &self,
+        i: usize,
+        gv: &Cell,
+        mean: &Point2<f64>,
+        covariance: &nalgebra::Matrix2<f64>,
+    ) -> Result<Aim> {
+        let mg = self.moments(gv)?;
+        let centroid = mg.centroid();
+        let target = match centroid {
+            Some(c) => c,
+            None => self.fallback_target(i)?.unwrap_or(*mean),
+        };
+        Ok(Aim {
+            gv_mass: mg.mass(),
+            expected: expected_cell_cost(&mg, mean, covariance)?,
             centroid,
             target,
-            bound_gradient,
+            step_limit: None,
+        })
+    }
+
+    /// [`CoverageLaw::SafePower`]: the power centroid, the step kept in
+    /// $gV_i \ominus (r_i + b_i)$ (see [`CoverageLaw`] for the why and for what happens when
+    /// the robot is not that deep).
+    fn safe_power_aim(
+        &self,
+        i: usize,
+        gv: &Cell,
+        mean: &Point2<f64>,
+        covariance: &nalgebra::Matrix2<f64>,
+        body_radius: f64,
+    ) -> Result<Aim> {
+        let power = match self.power.and_then(|cells| cells.get(i)) {
+            Some(cell) => self.moments(cell)?,
+            None => Moments::default(),
+        };
+        let centroid = power.centroid();
+        let margin = self.disks[i].radius() + body_radius;
+        let (target, step_limit) = match convex_depth(gv, mean) {
+            Some(depth) if depth > margin => (centroid.unwrap_or(*mean), depth - margin),
+            _ => {
+                // Not deep enough: head for the safe set, or stay if there is none.
+                let safe = shrink_convex(gv, margin)?;
+                if safe.is_empty() {
+                    (*mean, 0.0)
+                } else {
+                    let v = safe.vertices();
+                    let sum = v.iter().fold(Vector2::zeros(), |acc, p| acc + p.coords);
+                    let aim = Point2::from(sum / v.len() as f64);
+                    (aim, (aim - mean).norm())
+                }
+            }
+        };
+        Ok(Aim {
+            gv_mass: self.mass(gv)?,
+            expected: expected_cell_cost(&power, mean, covariance)?,
+            centroid,
+            target,
+            step_limit: Some(step_limit),
         })
     }
 
@@ -153,28 +233,26 @@ pub(crate) fn shares<D: Density + MaybeSync>(
     gv: &[Cell],
     dgv: &[Cell],
     covariances: &[nalgebra::Matrix2<f64>],
+    body_radii: &[f64],
 ) -> Result<Vec<Share>> {
+    let one = |p: &mut Partitioner, i: usize| {
+        shared.share(p, i, &gv[i], &dgv[i], &covariances[i], body_radii[i])
+    };
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
         // A one-thread pool gains nothing from the fork-join machinery.
         if rayon::current_num_threads() == 1 {
-            return (0..gv.len())
-                .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
-                .collect();
+            return (0..gv.len()).map(|i| one(partitioner, i)).collect();
         }
         (0..gv.len())
             .into_par_iter()
-            .map_init(Partitioner::new, |p, i| {
-                shared.share(p, i, &gv[i], &dgv[i], &covariances[i])
-            })
+            .map_init(Partitioner::new, one)
             .collect()
     }
     #[cfg(not(feature = "parallel"))]
     {
-        (0..gv.len())
-            .map(|i| shared.share(partitioner, i, &gv[i], &dgv[i], &covariances[i]))
-            .collect()
+        (0..gv.len()).map(|i| one(partitioner, i)).collect()
     }
 }
 
@@ -188,18 +266,22 @@ pub(crate) fn law_gradient(
     descent.lookahead(&mean) - share.target + share.bound_gradient
 }
 
-/// One momentum step on `gradient` (clipped to the speed limit over `dt`; taken as zero when
-/// shorter than `arrival`), tracked by the unicycle controller from `pose`'s heading.
+/// One momentum step on `gradient` (clipped to the speed limit over `dt` and to
+/// `step_limit`; taken as zero when shorter than `arrival`), tracked by the unicycle
+/// controller from `pose`'s heading.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn steer(
     id: RobotId,
     descent: &mut MomentumDescent,
     pose: &Vector3<f64>,
     tracker: &UnicycleTracker,
     gradient: &Vector2<f64>,
+    step_limit: Option<f64>,
     arrival: f64,
     dt: f64,
 ) -> Result<RobotCommand> {
-    let limit = tracker.limits().max_speed * dt;
+    let speed_limit = tracker.limits().max_speed * dt;
+    let limit = step_limit.map_or(speed_limit, |l| speed_limit.min(l));
     let g = if gradient.norm() < arrival {
         Vector2::zeros()
     } else {

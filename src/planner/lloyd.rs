@@ -200,6 +200,7 @@ impl<D: Density> Lloyd<D> {
                 &member.slam.pose(),
                 &self.tracker,
                 &(mean - target),
+                None,
                 self.options.arrival_tolerance,
                 input.dt,
             )?;

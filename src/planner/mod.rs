@@ -23,6 +23,7 @@
 //! last command it was sent, its report says `missing`, and it is still commanded.
 
 mod agent;
+mod coverage_law;
 mod guaranteed;
 mod law;
 mod lloyd;
@@ -36,6 +37,7 @@ pub use agent::{
     Agent, AgentInput, AgentOptions, AgentOutput, AgentReport, Localization, LocalizationInput,
     NeighbourStatus,
 };
+pub use coverage_law::CoverageLaw;
 pub use guaranteed::{GuaranteedCoverage, GuaranteedCoverageOptions};
 pub use lloyd::{Lloyd, LloydOptions};
 pub use message::DiskMessage;

@@ -77,19 +77,24 @@ pub struct RobotReport {
     pub disk: Disk,
     /// Whether the estimate lay outside the region and was projected onto it.
     pub projected: bool,
-    /// The cell the robot steers by: gVᵢ for [`GuaranteedCoverage`](super::GuaranteedCoverage),
-    /// Vᵢ of the estimates for [`Lloyd`](super::Lloyd).
+    /// The cell the robot steers by: gVᵢ for [`GuaranteedCoverage`](super::GuaranteedCoverage)
+    /// (under [`CoverageLaw::SafePower`](super::CoverageLaw::SafePower) the cell its step is
+    /// kept in), Vᵢ of the estimates for [`Lloyd`](super::Lloyd).
     pub cell: Cell,
     /// The outer cell dgVᵢ, where the planner computes one.
     pub outer_cell: Option<Cell>,
-    /// The centroid of `cell` under the density (`None` for a cell of zero mass).
+    /// The centroid of `cell` under the density (`None` for a cell of zero mass); under
+    /// [`CoverageLaw::SafePower`](super::CoverageLaw::SafePower), of the robot's power cell.
     pub centroid: Option<Point2<f64>>,
-    /// The point the robot was steered toward this step.
+    /// The point the robot was steered toward this step (under
+    /// [`CoverageLaw::SafePower`](super::CoverageLaw::SafePower): the power centroid, or, when
+    /// the robot is not deep enough in gVᵢ, the safe set's vertex average or its own mean).
     pub target: Point2<f64>,
     /// Proposition 1: an upper bound on the distance between `centroid` and the centroid of
     /// the robot's unknown true Voronoi cell (0 when the planner assumes exact positions).
     pub centroid_error_bound: f64,
-    /// This robot's term of the expected coverage cost.
+    /// This robot's term of the expected coverage cost (over gVᵢ under the paper's law, over
+    /// its power cell under [`CoverageLaw::SafePower`](super::CoverageLaw::SafePower)).
     pub expected_cost: f64,
     /// How many of this step's observations the filter fused.
     pub fused: usize,

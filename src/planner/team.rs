@@ -21,6 +21,11 @@ pub(crate) struct Member {
     /// The last command sent, $(v, \omega)$: what a robot missing from a step's input is taken
     /// to have driven.
     pub last_command: nalgebra::Vector2<f64>,
+    /// The robot's body radius $b_i$, the margin [`CoverageLaw::SafePower`] keeps from the
+    /// edges of its gV cell on top of its disk radius (0 until set).
+    ///
+    /// [`CoverageLaw::SafePower`]: super::CoverageLaw::SafePower
+    pub body_radius: f64,
     /// The state before the current step, to undo it if the step fails.
     saved: Saved,
 }
@@ -80,6 +85,7 @@ impl Team {
             id,
             slam,
             last_command: nalgebra::Vector2::zeros(),
+            body_radius: 0.0,
             saved: Saved {
                 slam: Snapshot::default(),
                 descent: descent.clone(),
@@ -87,6 +93,14 @@ impl Team {
             },
             descent,
         });
+        Ok(())
+    }
+
+    /// Sets robot `id`'s body radius: finite and ≥ 0, else an error and no change.
+    pub fn set_body_radius(&mut self, id: RobotId, radius: f64) -> Result<()> {
+        let k = *self.index.get(&id).ok_or_else(|| unknown_robot(id))?;
+        ensure_non_negative(format!("robot {id} body radius"), radius)?;
+        self.members[k].body_radius = radius;
         Ok(())
     }
 
