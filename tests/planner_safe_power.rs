@@ -346,3 +346,44 @@ fn agents_with_every_message_give_the_team_planners_commands_bit_for_bit() -> Te
     }
     Ok(())
 }
+
+/// Final true cost of Lloyd, the paper's law and `SafePower` on the paper scenario and the
+/// sparse-landmark one, a few seeds each. A measurement, not a check: run with
+/// `cargo test --release --test planner_safe_power -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn compare_laws_on_the_paper_scenarios() -> TestResult {
+    use coverage_control::sim::Scenario;
+    let sparse = Scenario::from_toml_str(include_str!("../examples/sparse_landmarks.toml"))?;
+    for (name, base) in [("paper", Scenario::paper()), ("sparse", sparse)] {
+        eprintln!("{name}: seed, final true cost Lloyd / Paper / SafePower");
+        let mut sums = [0.0; 3];
+        for seed in 1..=5 {
+            let s = Scenario {
+                seed,
+                ..base.clone()
+            };
+            let lloyd = s.run_lloyd()?.final_cost();
+            let paper = s.run_guaranteed()?.final_cost();
+            let options = GuaranteedCoverageOptions {
+                law: CoverageLaw::SafePower,
+                ..s.guaranteed_planner()?.options().clone()
+            };
+            let mut p = GuaranteedCoverage::new(
+                s.region()?,
+                s.density()?,
+                s.motion()?,
+                s.sensor()?,
+                options,
+            )?;
+            s.add_team(&mut p)?;
+            let power = s.run_with(&mut p)?.final_cost();
+            eprintln!("  {seed}: {lloyd:.3} / {paper:.3} / {power:.3}");
+            for (acc, v) in sums.iter_mut().zip([lloyd, paper, power]) {
+                *acc += v / 5.0;
+            }
+        }
+        eprintln!("  mean: {:.3} / {:.3} / {:.3}", sums[0], sums[1], sums[2]);
+    }
+    Ok(())
+}

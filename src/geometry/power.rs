@@ -167,16 +167,19 @@ fn fill_power_cell(
     let (si, wi) = (sites[i], weights[i]);
     let vertices = cell.reset(CellKind::Power, si);
     vertices.extend_from_slice(region.vertices());
+    // The farthest vertex's squared distance, recomputed only after a clip that cut.
+    let mut reach2 = None;
     for (j, d2) in nearest {
         if j == i {
             continue;
         }
-        let reach2 = vertices
-            .iter()
-            .map(|v| (v - si).norm_squared())
-            .fold(0.0, f64::max);
-        let reach = reach2.sqrt();
-        let bound = reach + (reach2 + w_max - wi).max(0.0).sqrt();
+        let r2 = *reach2.get_or_insert_with(|| {
+            vertices
+                .iter()
+                .map(|v| (v - si).norm_squared())
+                .fold(0.0, f64::max)
+        });
+        let bound = r2.sqrt() + (r2 + w_max - wi).max(0.0).sqrt();
         if d2.sqrt() >= bound * (1.0 + PRUNE_MARGIN) {
             break;
         }
@@ -185,8 +188,13 @@ fn fill_power_cell(
         // weights it is the bisector exactly (the shift is zero), as in the Voronoi clip.
         let m =
             nalgebra::center(&si, &sites[j]) + n * ((wi - weights[j]) / (2.0 * n.norm_squared()));
+        // A half-plane that holds every vertex leaves the cell as it is.
+        if vertices.iter().all(|v| (v - m).dot(&n) <= 0.0) {
+            continue;
+        }
         clip_half_plane(vertices, other, &m, &n);
         std::mem::swap(vertices, other);
+        reach2 = None;
         if vertices.len() < 3 {
             break;
         }
