@@ -73,6 +73,40 @@
 /// when it has no mass), `expected_cost` its share of $J$, and `target` the point steered
 /// to: the power centroid normally, the safe set's vertex average in recovery, the mean
 /// itself when staying.
+///
+/// ```
+/// use coverage_control::coverage::Gaussian;
+/// use coverage_control::estimation::{RangeBearing, Unicycle};
+/// use coverage_control::geometry::{ConvexPolygon, convex_depth};
+/// use coverage_control::planner::{
+///     CoverageLaw, GuaranteedCoverage, GuaranteedCoverageOptions, Planner, RobotInput, StepInput,
+/// };
+/// use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+///
+/// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0))?;
+/// let density = Gaussian::isotropic(Point2::new(2.0, 2.0), 3.0)?;
+/// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+/// let sensor = RangeBearing::new(Matrix2::identity() * 1e-3, 4.0, std::f64::consts::TAU)?;
+/// let options = GuaranteedCoverageOptions {
+///     law: CoverageLaw::SafePower,
+///     body_radius: 0.2,
+///     ..GuaranteedCoverageOptions::default()
+/// };
+/// let mut planner = GuaranteedCoverage::new(region, density, motion, sensor, options)?;
+/// // Robot 0 is much less sure of where it is than robot 1.
+/// planner.add_robot(0, Vector3::new(4.0, 3.0, 0.0), Matrix3::identity() * 1e-2)?;
+/// planner.add_robot(1, Vector3::new(6.0, 3.0, 0.0), Matrix3::identity() * 1e-4)?;
+/// planner.set_body_radius(1, 0.3)?;
+/// let idle = |id| RobotInput::new(id, Vector2::zeros());
+/// let out = planner.step(&StepInput { dt: 0.1, robots: vec![idle(0), idle(1)] })?;
+/// for ((report, command), body) in out.reports.iter().zip(&out.commands).zip([0.2, 0.3]) {
+///     // Each moves, and its next mean keeps its disk and body inside gV.
+///     assert!(command.velocity.norm() > 0.0);
+///     let next = report.disk.center() + command.velocity * 0.1;
+///     assert!(convex_depth(&report.cell, &next).unwrap() >= report.disk.radius() + body - 1e-12);
+/// }
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 #[cfg_attr(
     any(feature = "serde", feature = "scenario"),
