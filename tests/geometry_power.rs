@@ -95,6 +95,20 @@ fn a_site_can_lose_its_own_point_and_its_whole_cell() {
 }
 
 #[test]
+fn huge_weight_gaps_give_one_site_the_region_and_no_nan() {
+    let region = square(1.0);
+    let sites = [p(0.2, 0.2), p(0.2 + 1e-9, 0.2), p(0.8, 0.8)];
+    let cells = power_cells(&region, &sites, &[1e300, -1e300, 0.0]).unwrap();
+    assert!((cells[0].area() - 1.0).abs() < 1e-12);
+    assert!(cells[1].is_empty() && cells[2].is_empty());
+    assert!(
+        cells
+            .iter()
+            .all(|c| c.kernel().x.is_finite() && c.kernel().y.is_finite())
+    );
+}
+
+#[test]
 fn equal_weights_give_the_voronoi_cells() {
     for (n, seed) in [(5, 1), (40, 2), (300, 3)] {
         let (sites, _) = random_team(n, 10.0, 1.0, seed);

@@ -186,8 +186,16 @@ fn fill_power_cell(
         let n: Vector2<f64> = sites[j] - si;
         // The line π_i = π_j, shifted from the bisector toward the lighter site; with equal
         // weights it is the bisector exactly (the shift is zero), as in the Voronoi clip.
-        let m =
-            nalgebra::center(&si, &sites[j]) + n * ((wi - weights[j]) / (2.0 * n.norm_squared()));
+        let shift = (wi - weights[j]) / (2.0 * n.norm_squared());
+        if !shift.is_finite() {
+            // The line lies beyond any float: one site has all of the region.
+            if shift > 0.0 {
+                continue;
+            }
+            vertices.clear();
+            break;
+        }
+        let m = nalgebra::center(&si, &sites[j]) + n * shift;
         // A half-plane that holds every vertex leaves the cell as it is.
         if vertices.iter().all(|v| (v - m).dot(&n) <= 0.0) {
             continue;
