@@ -24,6 +24,7 @@
 
 mod agent;
 mod changes;
+mod coverage_law;
 mod guaranteed;
 mod law;
 mod lloyd;
@@ -37,6 +38,7 @@ pub use agent::{
     Agent, AgentInput, AgentOptions, AgentOutput, AgentReport, Localization, LocalizationInput,
     NeighbourStatus,
 };
+pub use coverage_law::CoverageLaw;
 pub use guaranteed::{GuaranteedCoverage, GuaranteedCoverageOptions};
 pub use lloyd::{Lloyd, LloydOptions};
 pub use message::DiskMessage;
