@@ -1,8 +1,9 @@
 //! An animation of one run: an SVG frame every K steps (cells, disks, true positions and
 //! estimates, landmarks) and the same frames as an animated GIF.
 //!
-//! `cargo run --release --example animate [-- FILE] [--every K] [--lloyd] [--out DIR]`
-//! (defaults: the paper's scenario, the proposed method, K = 10, `out/animation`).
+//! `cargo run --release --example animate [-- --scenario FILE] [--steps N] [--every K]
+//! [--lloyd] [--no-gif] [--delay MS] [--out DIR]` (defaults: the paper's scenario, the
+//! proposed method, K = 10, `out/animation`).
 
 mod common;
 
@@ -10,14 +11,17 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use common::runs::{Method, run_method};
-use coverage_control::sim::Scenario;
+use common::runs::{Method, run_method_shown};
 
 /// Draws a run as SVG frames and a GIF.
 #[derive(Parser)]
 struct Args {
     /// A scenario file (default: the paper's scenario).
-    file: Option<PathBuf>,
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Run this many steps instead of the scenario's.
+    #[arg(long)]
+    steps: Option<usize>,
     /// Steps between frames.
     #[arg(long, default_value_t = 10)]
     every: usize,
@@ -37,19 +41,26 @@ struct Args {
 
 fn main() -> common::AnyResult<()> {
     let args = Args::parse();
-    let scenario = match &args.file {
-        Some(path) => common::load_scenario(path)?,
-        None => Scenario::paper(),
-    };
+    let scenario = common::scenario_from(args.scenario.as_deref(), args.steps)?;
     let method = if args.lloyd {
         Method::Lloyd
     } else {
         Method::Proposed
     };
     let start = Instant::now();
-    let run = run_method(&scenario, method, args.every.max(1))?;
-    let files =
-        common::animation::write_animation(&args.out, &scenario, &run, !args.no_gif, args.delay)?;
+    let progress = common::progress_bar(scenario.steps as u64, "steps")?;
+    let run = run_method_shown(&scenario, method, args.every.max(1), &progress)?;
+    progress.finish_and_clear();
+    let progress = common::progress_bar(0, "frames")?;
+    let files = common::animation::write_animation(
+        &args.out,
+        &scenario,
+        &run,
+        !args.no_gif,
+        args.delay,
+        &progress,
+    )?;
+    progress.finish_and_clear();
     println!(
         "{} frames of {} ({}) in {} ({:.1} s)",
         files

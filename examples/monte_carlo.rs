@@ -1,7 +1,8 @@
 //! Many seeds of a scenario, both methods, in parallel: per-seed metrics as CSV, the mean ±
 //! one standard deviation of the true cost per step as SVG, and a printed summary.
 //!
-//! `cargo run --release --example monte_carlo [-- --seeds N] [--scenario FILE] [--out DIR]`
+//! `cargo run --release --example monte_carlo [-- --seeds N] [--scenario FILE] [--steps N]
+//! [--out DIR]`
 //! (defaults: 20 seeds of the paper's scenario, `out/monte_carlo`). Seeds run from the
 //! scenario's own seed upward; each seed changes placement, landmarks and noise alike.
 
@@ -11,8 +12,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use coverage_control::sim::Scenario;
-use indicatif::{ProgressBar, ProgressStyle};
 
 /// Monte Carlo comparison of the proposed method and Lloyd.
 #[derive(Parser)]
@@ -23,6 +22,9 @@ struct Args {
     /// A scenario file (default: the paper's scenario).
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// Run this many steps instead of the scenario's.
+    #[arg(long)]
+    steps: Option<usize>,
     /// Folder for seeds.csv, cost_band.svg and monte_carlo.json.
     #[arg(long, default_value = "out/monte_carlo")]
     out: PathBuf,
@@ -30,14 +32,8 @@ struct Args {
 
 fn main() -> common::AnyResult<()> {
     let args = Args::parse();
-    let scenario = match &args.scenario {
-        Some(path) => common::load_scenario(path)?,
-        None => Scenario::paper(),
-    };
-    let runs = 2 * args.seeds as u64;
-    let progress = ProgressBar::new(runs).with_style(ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}",
-    )?);
+    let scenario = common::scenario_from(args.scenario.as_deref(), args.steps)?;
+    let progress = common::progress_bar(2 * args.seeds as u64, "runs")?;
     let start = Instant::now();
     let study = common::monte_carlo::run_seeds(&scenario, scenario.seed, args.seeds, &progress);
     progress.finish();

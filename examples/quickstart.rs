@@ -2,7 +2,7 @@
 //! and every control period hand it each robot's odometry and landmark sightings, then send
 //! out the commands it returns.
 //!
-//! `cargo run --release --example quickstart`
+//! `cargo run --release --example quickstart [-- --steps N]` (default 300 steps).
 //!
 //! Only the two blocks marked "FAKE" stand in for real hardware: they move three simulated
 //! robots exactly as commanded and measure range and bearing to landmarks within 3 m.
@@ -17,6 +17,14 @@ use coverage_control::planner::{
     GuaranteedCoverage, GuaranteedCoverageOptions, Planner, RobotInput, StepInput, StepOutput,
 };
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+
+/// The quickstart loop on three simulated robots.
+#[derive(clap::Parser)]
+struct Args {
+    /// Control periods to run.
+    #[arg(long, default_value_t = 300)]
+    steps: usize,
+}
 
 /// Control period, s.
 const DT: f64 = 0.1;
@@ -117,7 +125,7 @@ pub fn run(steps: usize) -> Result<(Vec<f64>, StepOutput)> {
 }
 
 fn main() -> Result<()> {
-    let steps = 300;
+    let steps = <Args as clap::Parser>::parse().steps;
     let (costs, last) = run(steps)?;
     println!(
         "expected coverage cost: {:.2} at the start, {:.2} after {steps} steps",

@@ -1,9 +1,10 @@
 //! Runs a scenario file with both methods and writes the same figures and summary as the
 //! `paper` example.
 //!
-//! `cargo run --release --example scenario -- FILE [--out DIR]` (default `out/<file stem>`).
-//! A bad file prints the error, which names the field, and exits with status 1. Files shipped
-//! here: `examples/paper.toml`, `mixture.toml`, `large_team.toml`, `sparse_landmarks.toml`.
+//! `cargo run --release --example scenario -- --scenario FILE [--steps N] [--out DIR]`
+//! (default `out/<file stem>`). A bad file prints the error, which names the field, and exits
+//! with status 1. Files shipped here: `examples/paper.toml`, `mixture.toml`,
+//! `large_team.toml`, `sparse_landmarks.toml`.
 
 mod common;
 
@@ -15,7 +16,11 @@ use std::time::Instant;
 #[derive(clap::Parser)]
 struct Args {
     /// The scenario file (TOML); absent fields keep the paper's values.
-    file: PathBuf,
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Run this many steps instead of the file's.
+    #[arg(long)]
+    steps: Option<usize>,
     /// Folder for the figures and summary.json (default `out/<file stem>`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -23,15 +28,19 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = <Args as clap::Parser>::parse();
-    let scenario = match common::load_scenario(&args.file) {
-        Ok(s) => s,
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::FAILURE;
+            ExitCode::FAILURE
         }
-    };
-    let dir = args.out.unwrap_or_else(|| {
-        let stem = args.file.file_stem().map_or_else(
+    }
+}
+
+fn run(args: &Args) -> common::AnyResult<()> {
+    let scenario = common::scenario_from(Some(&args.scenario), args.steps)?;
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let stem = args.scenario.file_stem().map_or_else(
             || scenario.name.clone(),
             |s| s.to_string_lossy().into_owned(),
         );
@@ -40,20 +49,14 @@ fn main() -> ExitCode {
     println!(
         "scenario {:?} from {}: {} steps of {} s, seed {}",
         scenario.name,
-        args.file.display(),
+        args.scenario.display(),
         scenario.steps,
         scenario.dt,
         scenario.seed
     );
     let start = Instant::now();
-    match common::run_and_report(&scenario, &dir) {
-        Ok(report) => {
-            common::print_report(&report, &dir, start.elapsed().as_secs_f64());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    let progress = common::progress_bar(2 * scenario.steps as u64, "steps (both methods)")?;
+    let report = common::run_and_report(&scenario, &dir, &progress)?;
+    common::print_report(&report, &dir, start.elapsed().as_secs_f64());
+    Ok(())
 }

@@ -161,6 +161,14 @@ pub enum Error {
         /// The transport's own message.
         reason: String,
     },
+    /// A figure could not be drawn or its file not written (the `plot` feature).
+    #[error("cannot write the figure {path}: {reason}")]
+    Plot {
+        /// The file the figure was for.
+        path: String,
+        /// What failed (the I/O or drawing error's message).
+        reason: String,
+    },
     /// An iterative computation did not reach its requested accuracy.
     #[error("{what} did not converge: {reason}")]
     NoConvergence {

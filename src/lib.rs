@@ -77,6 +77,8 @@
 //! ## Features
 //!
 //! - `scenario` (default): [`sim::Scenario`] files in TOML (serde + toml).
+//! - `plot` (default): [`plot`], figures of a [`sim::History`] or of cells as SVG, and an
+//!   animated GIF (plotters + gif).
 //! - `parallel`: per-robot work of a planner step spread over threads (rayon).
 //! - `serde`: serde derives and a compact binary encoding (postcard) for
 //!   [`planner::DiskMessage`].
@@ -101,6 +103,9 @@ pub mod coverage;
 pub mod estimation;
 pub mod geometry;
 pub mod planner;
+#[cfg(feature = "plot")]
+#[cfg_attr(docsrs, doc(cfg(feature = "plot")))]
+pub mod plot;
 pub mod sim;
 pub mod transport;
 

@@ -126,7 +126,7 @@ fn a_bad_file_is_an_error_naming_the_field() -> TestResult {
 #[test]
 fn report_writes_figures_and_summary() -> TestResult {
     let dir = tempfile::tempdir()?;
-    let report = common::run_and_report(&tiny(), dir.path())?;
+    let report = common::run_and_report(&tiny(), dir.path(), &ProgressBar::hidden())?;
     for name in [
         "cost_comparison.svg",
         "density_cost.svg",
@@ -261,19 +261,18 @@ fn monte_carlo_writes_csv_plot_and_summary() -> TestResult {
 }
 
 #[test]
-fn mean_and_spread_of_known_curves() {
-    let bands = common::plots::mean_and_spread(&[vec![1.0, 2.0, 5.0], vec![3.0, 2.0]]);
-    assert_eq!(bands.len(), 2);
-    assert!((bands[0].0 - 2.0).abs() < 1e-15 && (bands[0].1 - 2f64.sqrt()).abs() < 1e-15);
-    assert_eq!(bands[1], (2.0, 0.0));
-}
-
-#[test]
 fn animation_writes_frames_and_gif() -> TestResult {
     let dir = tempfile::tempdir()?;
     let scenario = tiny();
     let run = run_method(&scenario, Method::Proposed, 10)?;
-    let files = common::animation::write_animation(dir.path(), &scenario, &run, true, 100)?;
+    let files = common::animation::write_animation(
+        dir.path(),
+        &scenario,
+        &run,
+        true,
+        100,
+        &ProgressBar::hidden(),
+    )?;
     let frames: Vec<&PathBuf> = files
         .iter()
         .filter(|f| f.extension().is_some_and(|e| e == "svg"))

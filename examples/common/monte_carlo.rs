@@ -3,13 +3,13 @@
 
 use std::path::Path;
 
+use coverage_control::plot::{self, CostOptions};
 use coverage_control::sim::Scenario;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::AnyResult;
-use super::plots::{cost_band, mean_and_spread};
 use super::runs::{Method, SETTLING_BAND, mean, run_method};
 
 /// One row of `seeds.csv`.
@@ -217,17 +217,18 @@ impl MonteCarlo {
             }
             csv.flush()?;
         }
-        let bands: Vec<_> = self
+        let bands: Vec<(&str, &[Vec<f64>])> = self
             .curves
             .iter()
-            .map(|(m, c)| (*m, mean_and_spread(c)))
+            .map(|(m, c)| (m.label(), &c[..]))
             .collect();
         let seeds = self.rows.len() / Method::BOTH.len();
-        cost_band(
-            &dir.join("cost_band.svg"),
-            &format!("{}: true cost over {seeds} seeds", scenario.name),
-            &bands,
-        )?;
+        let options = CostOptions {
+            title: format!("{}: true cost over {seeds} seeds", scenario.name),
+            colors: self.curves.iter().map(|(m, _)| m.color()).collect(),
+            ..CostOptions::default()
+        };
+        plot::cost_bands(dir.join("cost_band.svg"), &bands, &options)?;
         let summary = self.summary();
         let file = std::fs::File::create(dir.join("monte_carlo.json"))?;
         serde_json::to_writer_pretty(std::io::BufWriter::new(file), &summary)?;

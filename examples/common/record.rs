@@ -1,8 +1,9 @@
 //! A planner wrapper that keeps what `History` does not: full reports (cells, centroids)
-//! every few steps.
+//! every few steps; it also advances a progress bar.
 
 use coverage_control::Result;
 use coverage_control::planner::{Planner, RobotId, RobotReport, StepInput, StepOutput};
+use indicatif::ProgressBar;
 use nalgebra::{Matrix3, Vector3};
 
 /// The planner's reports at one step.
@@ -20,17 +21,19 @@ pub struct Recorder<P> {
     inner: P,
     every: usize,
     step: usize,
+    progress: ProgressBar,
     /// Reports at steps 0, `every`, 2·`every`, …
     pub snapshots: Vec<Snapshot>,
 }
 
 impl<P: Planner> Recorder<P> {
-    /// Records reports every `every` steps (0: never).
-    pub fn new(inner: P, every: usize) -> Self {
+    /// Records reports every `every` steps (0: never), and counts steps on `progress`.
+    pub fn new(inner: P, every: usize, progress: ProgressBar) -> Self {
         Self {
             inner,
             every,
             step: 0,
+            progress,
             snapshots: Vec::new(),
         }
     }
@@ -67,6 +70,7 @@ impl<P: Planner> Planner for Recorder<P> {
             });
         }
         self.step += 1;
+        self.progress.inc(1);
         Ok(out)
     }
 }

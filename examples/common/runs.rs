@@ -3,7 +3,9 @@
 use coverage_control::Result;
 use coverage_control::estimation::uncertainty_radius;
 use coverage_control::planner::Planner;
+use coverage_control::plot::Rgb;
 use coverage_control::sim::{History, Scenario};
+use indicatif::ProgressBar;
 use serde::Serialize;
 
 use super::record::{Recorder, Snapshot};
@@ -31,6 +33,22 @@ impl Method {
         match self {
             Method::Proposed => "proposed",
             Method::Lloyd => "lloyd",
+        }
+    }
+
+    /// The colour of its curves.
+    pub fn color(self) -> Rgb {
+        match self {
+            Method::Proposed => Rgb::BLUE,
+            Method::Lloyd => Rgb::RED,
+        }
+    }
+
+    /// The cells its robots steer by: guaranteed for the proposed method, Voronoi for Lloyd.
+    pub fn cell_name(self) -> &'static str {
+        match self {
+            Method::Proposed => "gV",
+            Method::Lloyd => "V",
         }
     }
 
@@ -111,18 +129,29 @@ pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
 
 /// Runs `scenario` with one method, keeping full reports every `snapshot_every` steps.
 pub fn run_method(scenario: &Scenario, method: Method, snapshot_every: usize) -> Result<MethodRun> {
+    run_method_shown(scenario, method, snapshot_every, &ProgressBar::hidden())
+}
+
+/// [`run_method`], advancing `progress` by one every step.
+pub fn run_method_shown(
+    scenario: &Scenario,
+    method: Method,
+    snapshot_every: usize,
+    progress: &ProgressBar,
+) -> Result<MethodRun> {
     let confidence = scenario.planner.confidence;
+    let progress = progress.clone();
     match method {
         Method::Proposed => record(
             scenario,
             method,
-            Recorder::new(scenario.guaranteed_planner()?, snapshot_every),
+            Recorder::new(scenario.guaranteed_planner()?, snapshot_every, progress),
             confidence,
         ),
         Method::Lloyd => record(
             scenario,
             method,
-            Recorder::new(scenario.lloyd_planner()?, snapshot_every),
+            Recorder::new(scenario.lloyd_planner()?, snapshot_every, progress),
             confidence,
         ),
     }
@@ -158,9 +187,18 @@ fn record<P: Planner>(
 /// Both methods on the same scenario and seed (so the same placement, landmarks and initial
 /// estimates), one per core.
 pub fn run_both(scenario: &Scenario, snapshot_every: usize) -> Result<[MethodRun; 2]> {
+    run_both_shown(scenario, snapshot_every, &ProgressBar::hidden())
+}
+
+/// [`run_both`], advancing `progress` by one every step of either run.
+pub fn run_both_shown(
+    scenario: &Scenario,
+    snapshot_every: usize,
+    progress: &ProgressBar,
+) -> Result<[MethodRun; 2]> {
     let (ours, lloyd) = rayon::join(
-        || run_method(scenario, Method::Proposed, snapshot_every),
-        || run_method(scenario, Method::Lloyd, snapshot_every),
+        || run_method_shown(scenario, Method::Proposed, snapshot_every, progress),
+        || run_method_shown(scenario, Method::Lloyd, snapshot_every, progress),
     );
     Ok([ours?, lloyd?])
 }

@@ -12,11 +12,9 @@
 //! and first-estimates Jacobians), each with its own disks and with the disks calibrated by its
 //! innovation monitor, and a baseline with constant noise for comparison.
 
-// The figures' legend is shared with the other examples.
-#[path = "../common/mod.rs"]
-pub mod common;
 pub mod data;
 pub mod filter;
+pub mod legend;
 pub mod plot;
 
 use std::path::PathBuf;

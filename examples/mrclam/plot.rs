@@ -8,7 +8,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::common::plots::{Mark, side_legend};
+use super::legend::{Mark, side_legend};
 
 /// The example's error type.
 pub type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;

@@ -1,0 +1,55 @@
+//! A legend drawn in its own area beside a figure, so that it hides nothing.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::plot::AnyResult;
+
+/// A legend entry's symbol.
+pub enum Mark {
+    /// A solid line.
+    Line(ShapeStyle),
+    /// A dashed line.
+    Dashed(ShapeStyle),
+    /// A ring.
+    Ring(ShapeStyle),
+    /// A cross.
+    Cross(ShapeStyle),
+    /// A filled square.
+    Fill(RGBAColor),
+}
+
+/// A legend drawn in its own area (beside a map, so it hides nothing).
+pub fn side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Mark, String)],
+) -> AnyResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let x = 10;
+    for (k, (mark, label)) in entries.iter().enumerate() {
+        let y = 70 + 28 * k as i32;
+        match mark {
+            Mark::Line(style) => area.draw(&PathElement::new(vec![(x, y), (x + 26, y)], *style))?,
+            Mark::Dashed(style) => {
+                for s in 0..3 {
+                    let a = x + 10 * s;
+                    area.draw(&PathElement::new(vec![(a, y), (a + 6, y)], *style))?;
+                }
+            }
+            Mark::Ring(style) => area.draw(&Circle::new((x + 13, y), 7, *style))?,
+            Mark::Cross(style) => area.draw(&Cross::new((x + 13, y), 6, *style))?,
+            Mark::Fill(color) => area.draw(&Rectangle::new(
+                [(x, y - 7), (x + 26, y + 7)],
+                color.filled(),
+            ))?,
+        }
+        area.draw(&Text::new(
+            label.clone(),
+            (x + 36, y - 8),
+            ("sans-serif", 15),
+        ))?;
+    }
+    Ok(())
+}
