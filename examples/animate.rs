@@ -17,7 +17,7 @@ use common::runs::{Method, run_method_shown};
 #[derive(Parser)]
 struct Args {
     /// A scenario file (default: the paper's scenario).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// Run this many steps instead of the scenario's.
     #[arg(long)]

@@ -22,6 +22,7 @@ use coverage_control::geometry::{
 };
 use coverage_control::planner::{Planner, RobotInput, StepInput};
 use coverage_control::sim::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, RngExt, SeedableRng};
@@ -413,7 +414,13 @@ fn main() -> ExitCode {
     let budget = Duration::from_secs_f64(args.seconds.max(0.0) / chosen.len().max(1) as f64);
     let mut failed = false;
     let mut total = 0u64;
+    // One tick per target; the per-target lines print above the bar.
+    let style =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} targets, now {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let progress = ProgressBar::new(chosen.len() as u64).with_style(style);
     for (name, target) in chosen {
+        progress.set_message(*name);
         let started = Instant::now();
         let mut i = args.start;
         while started.elapsed() < budget && args.iterations.is_none_or(|n| i < args.start + n) {
@@ -433,10 +440,10 @@ fn main() -> ExitCode {
                 )),
             };
             if let Some(m) = message {
-                println!(
+                progress.suspend(|| println!(
                     "{name}: {m}\n  reproduce: cargo run --release --example fuzz -- --only {name} --seed {} --start {i} --iterations 1",
                     args.seed
-                );
+                ));
                 failed = true;
                 break;
             }
@@ -445,11 +452,15 @@ fn main() -> ExitCode {
         let runs = i - args.start;
         total += runs;
         let secs = started.elapsed().as_secs_f64();
-        println!(
-            "{name:>10}: {runs:>9} executions in {secs:.1} s ({:.0}/s)",
-            runs as f64 / secs.max(1e-9)
-        );
+        progress.suspend(|| {
+            println!(
+                "{name:>10}: {runs:>9} executions in {secs:.1} s ({:.0}/s)",
+                runs as f64 / secs.max(1e-9)
+            )
+        });
+        progress.inc(1);
     }
+    progress.finish_and_clear();
     println!("{total} executions");
     if failed {
         ExitCode::FAILURE

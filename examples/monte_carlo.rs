@@ -20,7 +20,7 @@ struct Args {
     #[arg(long, default_value_t = 20)]
     seeds: usize,
     /// A scenario file (default: the paper's scenario).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// Run this many steps instead of the scenario's.
     #[arg(long)]

@@ -16,7 +16,7 @@ use std::time::Instant;
 #[derive(clap::Parser)]
 struct Args {
     /// The scenario file (TOML); absent fields keep the paper's values.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     scenario: PathBuf,
     /// Run this many steps instead of the file's.
     #[arg(long)]

@@ -342,7 +342,7 @@ fn team_example_reproduces_the_one_process_planner_and_survives_delay_and_loss()
     let scenario = tiny();
     let exact = team::run::TeamOptions::default();
     let dir = tempfile::tempdir()?;
-    let summary = run_seeds(&scenario, &exact, 1)?;
+    let summary = run_seeds(&scenario, &exact, 1, &ProgressBar::hidden())?;
     let path = summary.write(dir.path())?;
     let reference = scenario.run_guaranteed()?.final_cost();
     let run = &summary.runs[0];

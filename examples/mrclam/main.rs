@@ -24,6 +24,7 @@ use clap::Parser;
 use coverage_control::estimation::{MotionModel, Unicycle};
 use coverage_control::wrap_angle;
 use data::{Dataset, RobotLog};
+use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Matrix2, Point2};
 use plot::AnyResult;
 use serde_json::json;
@@ -339,6 +340,9 @@ pub fn run(args: &Args) -> AnyResult<Report> {
 
     let mut rows = Vec::new();
     let mut robots_json = Vec::new();
+    // A robot's filters take about a second; the lines about it print above the bar.
+    let style = ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} robots")?;
+    let progress = ProgressBar::new(logs.len() as u64).with_style(style);
     for log in logs {
         let counts = dataset.measurement_counts(log);
         let batches = log
@@ -352,43 +356,47 @@ pub fn run(args: &Args) -> AnyResult<Report> {
         );
         let (gap_at, gap) = log.largest_odometry_gap().unwrap_or((start, 0.0));
         let repeated = log.repeated_odometry_stamps();
-        println!(
-            "robot {}: {:.1} s, {} odometry records ({repeated} repeated stamps, largest gap \
+        progress.suspend(|| {
+            println!(
+                "robot {}: {:.1} s, {} odometry records ({repeated} repeated stamps, largest gap \
              {gap:.3} s at +{:.1} s), {} measurements in {batches} frames ({} of landmarks, {} \
              of robots, {} misreads)",
-            log.id,
-            end - start,
-            log.odometry.len(),
-            gap_at - start,
-            log.measurements.len(),
-            counts.landmarks,
-            counts.robots,
-            counts.misreads,
-        );
+                log.id,
+                end - start,
+                log.odometry.len(),
+                gap_at - start,
+                log.measurements.len(),
+                counts.landmarks,
+                counts.robots,
+                counts.misreads,
+            )
+        });
 
         let fit = filter::fit(log, &dataset, args.fit_fraction, args.fit_window)?;
         let (fr, fb) = fit.sensor.inflation();
         let (a, g) = (fit.motion.base, fit.motion.gains);
-        println!(
-            "  fitted on the first {:.0} s: control density f = ({:.2e}, {:.2e}), speed gains \
+        progress.suspend(|| {
+            println!(
+                "  fitted on the first {:.0} s: control density f = ({:.2e}, {:.2e}), speed gains \
              [{:.2e} {:.2e}; {:.2e} {:.2e}] ({} windows); range σ² = {:.3}² + ({:.4} r)², bearing \
              σ {:.4} rad, correlations ρ = ({:.3}, {:.3}) → inflation ({fr:.1}, {fb:.2}), {:.1} % \
              clipped",
-            fit.until - start,
-            a.m11,
-            a.m22,
-            g.m11,
-            g.m12,
-            g.m21,
-            g.m22,
-            fit.motion.windows,
-            fit.sensor.range_std_at_zero,
-            fit.sensor.range_slope,
-            fit.sensor.bearing_std,
-            fit.sensor.range_correlation,
-            fit.sensor.bearing_correlation,
-            100.0 * fit.sensor.clipped_fraction,
-        );
+                fit.until - start,
+                a.m11,
+                a.m22,
+                g.m11,
+                g.m12,
+                g.m21,
+                g.m22,
+                fit.motion.windows,
+                fit.sensor.range_std_at_zero,
+                fit.sensor.range_slope,
+                fit.sensor.bearing_std,
+                fit.sensor.range_correlation,
+                fit.sensor.bearing_correlation,
+                100.0 * fit.sensor.clipped_fraction,
+            )
+        });
         let mut tracks = vec![dead_reckoning(log)?];
         for (mode, name) in [
             (filter::Mode::Localization, "localization"),
@@ -503,7 +511,9 @@ pub fn run(args: &Args) -> AnyResult<Report> {
             },
             "scores": scores_json,
         }));
+        progress.inc(1);
     }
+    progress.finish_and_clear();
 
     print_table(&rows);
     let pooled = pool(&rows);

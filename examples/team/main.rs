@@ -60,6 +60,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use coverage_control::sim::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
 
 use network::Faults;
 use run::{TeamOptions, TransportKind};
@@ -92,7 +93,7 @@ pub struct Args {
     #[arg(long)]
     pub steps: Option<usize>,
     /// A scenario file (TOML) instead of the paper's scenario.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Communication range ρ, metres: no messages between robots farther apart; cells
     /// certified for it.
@@ -237,7 +238,10 @@ pub fn main_with(args: &Args) -> AnyResult<()> {
         ))
     );
     let start = Instant::now();
-    let summary = run::run_seeds(&scenario, &options, args.seeds)?;
+    let style = ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} seeds")?;
+    let progress = ProgressBar::new(args.seeds.max(1)).with_style(style);
+    let summary = run::run_seeds(&scenario, &options, args.seeds, &progress)?;
+    progress.finish_and_clear();
     print!("{}", summary.table());
     let path = summary.write(&args.out)?;
     println!(

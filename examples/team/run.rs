@@ -12,6 +12,7 @@ use coverage_control::planner::{
     RobotInput, RobotReport, StepInput,
 };
 use coverage_control::sim::{History, Scenario, StepRecord, World};
+use indicatif::ProgressBar;
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
@@ -733,8 +734,14 @@ impl Summary {
     }
 }
 
-/// Runs `seeds` seeds from `scenario.seed` on, each as agents and in one process.
-pub fn run_seeds(scenario: &Scenario, options: &TeamOptions, seeds: u64) -> AnyResult<Summary> {
+/// Runs `seeds` seeds from `scenario.seed` on, each as agents and in one process;
+/// `progress` counts the seeds done.
+pub fn run_seeds(
+    scenario: &Scenario,
+    options: &TeamOptions,
+    seeds: u64,
+    progress: &ProgressBar,
+) -> AnyResult<Summary> {
     let mut runs = Vec::new();
     for seed in scenario.seed..scenario.seed + seeds.max(1) {
         let s = Scenario {
@@ -744,6 +751,7 @@ pub fn run_seeds(scenario: &Scenario, options: &TeamOptions, seeds: u64) -> AnyR
         let agents = distributed(&s, options)?;
         let one = one_process(&s)?;
         runs.push(SeedSummary::new(seed, &agents, &one));
+        progress.inc(1);
     }
     Ok(Summary::new(scenario, options, runs))
 }
