@@ -358,3 +358,50 @@ fn bad_options_and_paths_are_errors_that_write_nothing() -> TestResult {
     assert!(!gif_path.exists());
     Ok(())
 }
+
+/// Costs that are NaN, infinite or near `f64::MAX` still give a figure (the finite ones
+/// set the axis), not a panic.
+#[test]
+fn extreme_costs_still_draw() -> TestResult {
+    let (_, ours, _) = runs()?;
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join("extreme.svg");
+    let patterns = [
+        [f64::NAN, f64::INFINITY, 1.0],
+        [f64::MAX, 0.0, f64::MAX],
+        [-f64::MAX, f64::MAX, 0.0],
+        [1e20, 1e20, 1e20],
+        [f64::NAN, f64::NAN, f64::NAN],
+    ];
+    for pattern in patterns {
+        let mut h = ours.clone();
+        for (k, s) in h.steps.iter_mut().enumerate() {
+            s.true_cost = pattern[k % 3];
+            s.expected_cost = pattern[(k + 1) % 3];
+        }
+        plot::costs(&path, &[("extreme", &h)], &CostOptions::default())?;
+        svg(&path)?;
+        let curves: Vec<Vec<f64>> = vec![h.true_costs(), h.expected_costs()];
+        plot::cost_bands(&path, &[("extreme", &curves[..])], &CostOptions::default())?;
+        svg(&path)?;
+    }
+    Ok(())
+}
+
+/// Estimates and covariances that are NaN or huge draw no ellipse for that robot, and the
+/// figure is still written.
+#[test]
+fn extreme_estimates_still_draw() -> TestResult {
+    let (s, mut ours, _) = runs()?;
+    let (region, landmarks) = (s.region()?, s.landmark_positions()?);
+    for (k, step) in ours.steps.iter_mut().enumerate() {
+        step.pose_covariances[0] *= if k % 2 == 0 { f64::NAN } else { 1e300 };
+        step.estimated_poses[1].x = f64::INFINITY;
+    }
+    ours.final_reports[0].pose_covariance *= f64::NAN;
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join("paths.svg");
+    plot::paths(&path, &ours, &region, &landmarks, &PathsOptions::default())?;
+    svg(&path)?;
+    Ok(())
+}

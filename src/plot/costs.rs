@@ -340,8 +340,25 @@ fn y_range(curves: &[&[f64]]) -> Range<f64> {
     if !lo.is_finite() {
         return 0.0..1.0;
     }
-    let pad = 0.05 * (hi - lo).max(1e-9);
-    (lo - pad).max(0.0)..hi + pad
+    // A flat curve still gets a range of nonzero width at its scale; costs are not
+    // negative, so the axis starts at 0 at the lowest unless a value is below it.
+    let pad = 0.05 * (hi - lo).max(1e-9 * hi.abs().max(lo.abs()).max(1.0));
+    let start = if lo >= 0.0 {
+        (lo - pad).max(0.0)
+    } else {
+        lo - pad
+    };
+    let end = hi + pad;
+    if start.is_finite() && end.is_finite() && start < end {
+        start..end
+    } else {
+        // Values near ±f64::MAX: halve the range's ends until it is finite and not empty.
+        let (mut a, mut b) = (lo.min(0.0), hi.max(0.0));
+        while !(b - a).is_finite() {
+            (a, b) = (0.5 * a, 0.5 * b);
+        }
+        if a < b { a..b } else { a..a + 1.0 }
+    }
 }
 
 fn cost_axes<'a, DB: DrawingBackend>(
@@ -437,5 +454,21 @@ mod tests {
         assert!((r.start - 0.9).abs() < 1e-12 && (r.end - 3.1).abs() < 1e-12);
         assert_eq!(y_range(&[&[0.0, 10.0]]).start, 0.0);
         assert_eq!(y_range(&[&[f64::NAN]]), 0.0..1.0);
+        for flat in [1e20, 0.0, 5.0] {
+            let r = y_range(&[&[flat, flat]]);
+            assert!(
+                r.start < r.end && r.start <= flat && flat <= r.end,
+                "{flat}: {r:?}"
+            );
+        }
+        for extreme in [[f64::MAX, 0.0], [f64::MAX, f64::MAX], [-f64::MAX, f64::MAX]] {
+            let r = y_range(&[&extreme]);
+            assert!(
+                r.start.is_finite() && r.end.is_finite() && r.start < r.end,
+                "{r:?}"
+            );
+        }
+        let r = y_range(&[&[-3.0, -1.0]]);
+        assert!(r.start < -3.0 && r.end > -1.0);
     }
 }

@@ -204,9 +204,10 @@ where
 }
 
 /// `n` + 1 points on the boundary of the confidence ellipse
-/// $(q-c)^\top \Sigma^{-1} (q-c) = k$ (none if the covariance is not finite).
+/// $(q-c)^\top \Sigma^{-1} (q-c) = k$ (none if an entry of the covariance is not finite or
+/// so large that the eigen-decomposition could overflow: such an ellipse is off any chart).
 fn ellipse(center: (f64, f64), cov: &Matrix2<f64>, k: f64, n: usize) -> Vec<(f64, f64)> {
-    if !cov.iter().all(|v| v.is_finite()) {
+    if !cov.iter().all(|v| v.abs() < 1e150) {
         return Vec::new();
     }
     let eig = SymmetricEigen::new(*cov);
