@@ -37,6 +37,8 @@
 //!    time with your robots' own data.
 //! 6. [`sim`]: a seeded world with ground truth for experiments ([`sim::Scenario`] reads them
 //!    from TOML); never needed on real robots.
+//! 7. [`plot`] (feature `plot`): figures of a [`sim::History`] or of cells — cost curves,
+//!    paths with confidence ellipses, V / gV / dgV panels, an animated GIF.
 //!
 //! Each layer is usable alone, and every fallible function returns [`Result`] with an
 //! [`Error`] that names what was wrong; no caller input makes the crate panic.
