@@ -37,6 +37,8 @@
 //!    time with your robots' own data.
 //! 6. [`sim`]: a seeded world with ground truth for experiments ([`sim::Scenario`] reads them
 //!    from TOML); never needed on real robots.
+//! 7. [`plot`] (feature `plot`): figures of a [`sim::History`] or of cells — cost curves,
+//!    paths with confidence ellipses, V / gV / dgV panels, an animated GIF.
 //!
 //! Each layer is usable alone, and every fallible function returns [`Result`] with an
 //! [`Error`] that names what was wrong; no caller input makes the crate panic.
@@ -81,6 +83,8 @@
 //! ([`planner::MaybeSync`]), not only with `parallel`.
 //!
 //! - `scenario` (default): [`sim::Scenario`] files in TOML (serde + toml).
+//! - `plot` (default): [`plot`], figures of a [`sim::History`] or of cells as SVG, and an
+//!   animated GIF (plotters + gif).
 //! - `parallel`: per-robot work of a planner step spread over threads (rayon); results are
 //!   the same as on one thread.
 //! - `serde`: `Serialize` and `Deserialize` on the public data types (below), the compact
@@ -155,6 +159,9 @@ pub mod coverage;
 pub mod estimation;
 pub mod geometry;
 pub mod planner;
+#[cfg(feature = "plot")]
+#[cfg_attr(docsrs, doc(cfg(feature = "plot")))]
+pub mod plot;
 pub mod sim;
 pub mod transport;
 
