@@ -3,7 +3,9 @@
 //!
 //! `cargo run --release --example scenario -- FILE [--out DIR]` (default `out/<file stem>`).
 //! A bad file prints the error, which names the field, and exits with status 1. Files shipped
-//! here: `examples/paper.toml`, `mixture.toml`, `large_team.toml`, `sparse_landmarks.toml`.
+//! here: `examples/paper.toml`, `mixture.toml`, `large_team.toml`, `sparse_landmarks.toml`,
+//! `heterogeneous.toml` (robot groups with their own noise and sensor), `crowded.toml` (40
+//! robots with bodies: collisions).
 
 mod common;
 

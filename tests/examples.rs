@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use common::runs::{Method, run_both, run_method};
 use coverage_control::control::TrackerLimits;
+use coverage_control::estimation::MotionModel;
 use coverage_control::sim::{DensitySpec, Scenario};
 use indicatif::ProgressBar;
 use serde_json::Value;
@@ -75,6 +76,27 @@ fn shipped_scenarios_say_what_their_names_say() -> TestResult {
     let paper = Scenario::paper();
     assert!(sparse.landmark_positions()?.len() < paper.landmark_positions()?.len() / 2);
     assert!(sparse.sensor.max_range < paper.sensor.max_range);
+    // Half the team with five times the odometry noise and no sensor.
+    let mixed = common::load_scenario(&shipped("heterogeneous.toml"))?;
+    let profiles = mixed.robot_profiles()?;
+    let blind: Vec<_> = profiles.iter().filter(|p| p.sensor.is_none()).collect();
+    assert_eq!(2 * blind.len(), profiles.len());
+    let q = paper.motion()?.control_noise();
+    assert!(
+        blind
+            .iter()
+            .all(|p| (p.motion.control_noise() - q * 25.0).norm() <= 1e-12 * q.norm())
+    );
+    // At least 40 robots of 0.15 m in the paper's region.
+    let crowded = common::load_scenario(&shipped("crowded.toml"))?;
+    assert!(crowded.team_size() >= 40);
+    assert_eq!(crowded.region, paper.region);
+    assert!(
+        crowded
+            .robot_bodies()?
+            .iter()
+            .all(|b| b.body_radius == 0.15)
+    );
     Ok(())
 }
 
@@ -86,6 +108,8 @@ fn shipped_scenarios_run() -> TestResult {
         "mixture.toml",
         "large_team.toml",
         "sparse_landmarks.toml",
+        "heterogeneous.toml",
+        "crowded.toml",
     ] {
         let mut s = common::load_scenario(&shipped(name))?;
         s.steps = 3;
@@ -317,6 +341,27 @@ fn ablation_table_has_a_row_per_variant() -> TestResult {
     assert!(rows[2].starts_with("| proposed (defaults) | "));
     // Lloyd computes no disks, so its uncertainty columns are blank.
     assert!(rows[3].ends_with("| — | — | — |"));
+    Ok(())
+}
+
+#[test]
+fn methods_table_has_a_row_per_scenario_and_method() -> TestResult {
+    let mut mixed = common::load_scenario(&shipped("heterogeneous.toml"))?;
+    mixed.robots.count = 4;
+    mixed.groups[0].count = 2;
+    let scenarios = [tiny(), mixed];
+    let table = common::ablation::methods_table(&scenarios, 2, Some(12), &ProgressBar::hidden())?;
+    let rows: Vec<&str> = table.lines().collect();
+    let methods = common::ablation::methods();
+    assert_eq!(rows.len(), 2 + scenarios.len() * methods.len());
+    assert!(rows[2].starts_with("| tiny | Lloyd on the estimates | "));
+    assert!(
+        rows.last()
+            .unwrap_or(&"")
+            .starts_with("| heterogeneous | Lloyd on the true")
+    );
+    // The oracle's robots are exactly where it thinks: every disk holds its robot.
+    assert!(rows.last().unwrap_or(&"").ends_with("| 1.0000 |"));
     Ok(())
 }
 

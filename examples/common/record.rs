@@ -2,7 +2,9 @@
 //! every few steps.
 
 use coverage_control::Result;
-use coverage_control::planner::{Planner, RobotId, RobotReport, StepInput, StepOutput};
+use coverage_control::planner::{
+    Planner, RobotId, RobotProfile, RobotReport, StepInput, StepOutput,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// The planner's reports at one step.
@@ -52,6 +54,26 @@ impl<P: Planner> Planner for Recorder<P> {
         covariance: Matrix3<f64>,
     ) -> Result<()> {
         self.inner.add_robot(id, pose, covariance)
+    }
+
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
+        self.inner
+            .add_robot_with_profile(id, pose, covariance, profile)
+    }
+
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.inner.relocalize(id, pose, covariance)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {

@@ -216,6 +216,7 @@ fn record(world: &World, reports: &[&RobotReport], true_cost: f64) -> StepRecord
             .collect(),
         true_cost,
         expected_cost: reports.iter().map(|r| r.expected_cost).sum(),
+        collisions: world.contacts(),
     }
 }
 

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::law::{Share, Shared, law_gradient, shares, steer};
+use super::profile::RobotProfile;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
@@ -147,7 +148,6 @@ pub struct GuaranteedCoverage<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: GuaranteedCoverageOptions,
-    tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
     gv: Vec<Cell>,
@@ -167,14 +167,12 @@ impl<D: Density> GuaranteedCoverage<D> {
         options: GuaranteedCoverageOptions,
     ) -> Result<Self> {
         options.validate()?;
-        let tracker = UnicycleTracker::new(options.tracker)?;
         Ok(Self {
             region,
             density,
             motion,
             sensor,
             options,
-            tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
             gv: Vec::new(),
@@ -222,15 +220,33 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
     ) -> Result<()> {
-        self.team.add(
-            id,
-            pose,
-            covariance,
-            &self.motion,
-            &self.sensor,
-            self.options.slam,
-            self.options.gains,
-        )
+        let profile = RobotProfile {
+            motion: self.motion.clone(),
+            sensor: Some(self.sensor.clone()),
+            tracker: self.options.tracker,
+        };
+        self.add_robot_with_profile(id, pose, covariance, &profile)
+    }
+
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
+        let (sensor, slam, gains) = (&self.sensor, self.options.slam, self.options.gains);
+        self.team
+            .add(id, pose, covariance, profile, sensor, slam, gains)
+    }
+
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.team.relocalize(id, pose, covariance)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {
@@ -314,7 +330,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 member.id,
                 &mut member.descent,
                 &member.slam.pose(),
-                &self.tracker,
+                &member.tracker,
                 &gradient,
                 self.options.arrival_tolerance,
                 input.dt,

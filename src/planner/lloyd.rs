@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::Planner;
 use super::law::steer;
+use super::profile::RobotProfile;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
@@ -82,7 +83,6 @@ pub struct Lloyd<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: LloydOptions,
-    tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
 }
@@ -100,14 +100,13 @@ impl<D: Density> Lloyd<D> {
         ensure_positive("gain", options.gain)?;
         ensure_positive("moment_tolerance", options.moment_tolerance)?;
         ensure_non_negative("arrival_tolerance", options.arrival_tolerance)?;
-        let tracker = UnicycleTracker::new(options.tracker)?;
+        UnicycleTracker::new(options.tracker)?;
         Ok(Self {
             region,
             density,
             motion,
             sensor,
             options,
-            tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
         })
@@ -116,6 +115,15 @@ impl<D: Density> Lloyd<D> {
     /// The settings.
     pub fn options(&self) -> &LloydOptions {
         &self.options
+    }
+
+    /// The profile of a robot added without one: the planner's own models and limits.
+    fn own_profile(&self) -> RobotProfile {
+        RobotProfile {
+            motion: self.motion.clone(),
+            sensor: Some(self.sensor.clone()),
+            tracker: self.options.tracker,
+        }
     }
 
     fn gains(&self) -> MomentumGains {
@@ -142,16 +150,30 @@ impl<D: Density> Planner for Lloyd<D> {
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
     ) -> Result<()> {
+        let profile = self.own_profile();
+        self.add_robot_with_profile(id, pose, covariance, &profile)
+    }
+
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
         let gains = self.gains();
-        self.team.add(
-            id,
-            pose,
-            covariance,
-            &self.motion,
-            &self.sensor,
-            self.options.slam,
-            gains,
-        )
+        let (sensor, slam) = (&self.sensor, self.options.slam);
+        self.team
+            .add(id, pose, covariance, profile, sensor, slam, gains)
+    }
+
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.team.relocalize(id, pose, covariance)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {
@@ -198,7 +220,7 @@ impl<D: Density> Lloyd<D> {
                 member.id,
                 &mut member.descent,
                 &member.slam.pose(),
-                &self.tracker,
+                &member.tracker,
                 &(mean - target),
                 self.options.arrival_tolerance,
                 input.dt,

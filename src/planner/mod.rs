@@ -27,6 +27,7 @@ mod guaranteed;
 mod law;
 mod lloyd;
 mod message;
+mod profile;
 mod step;
 mod team;
 
@@ -39,9 +40,10 @@ pub use agent::{
 pub use guaranteed::{GuaranteedCoverage, GuaranteedCoverageOptions};
 pub use lloyd::{Lloyd, LloydOptions};
 pub use message::DiskMessage;
+pub use profile::RobotProfile;
 pub use step::{RobotCommand, RobotId, RobotInput, RobotReport, StepInput, StepOutput};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// `Sync` when the `parallel` feature is on, any type otherwise: the bound a density needs for
 /// [`GuaranteedCoverage`] to be a [`Planner`].
@@ -89,6 +91,50 @@ pub trait Planner {
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
     ) -> Result<()>;
+
+    /// Adds robot `id` with initial pose belief N(`pose`, `covariance`) and its own motion
+    /// model, sensor (or none) and tracker limits, for a team whose robots differ.
+    ///
+    /// Fails as [`add_robot`](Planner::add_robot) does, or for invalid tracker limits. The
+    /// default refuses every call ([`Error::InvalidParameter`]): a planner that keeps one
+    /// model for the whole team must not silently ignore a robot's own.
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
+        let _ = (pose, covariance, profile);
+        Err(Error::InvalidParameter {
+            name: "robot profile".into(),
+            reason: format!(
+                "planner {:?} keeps one model for its team and cannot add robot {id} with its own",
+                self.name()
+            ),
+        })
+    }
+
+    /// Replaces robot `id`'s belief by N(`pose`, `covariance`): a fresh filter with the robot's
+    /// models, its landmark map dropped, its controller state kept. For an external fix (a
+    /// kidnapped robot found again) and for the simulator's oracle
+    /// ([`run_on_truth`](crate::sim::run_on_truth)). Fails if `id` is not in the team or the
+    /// belief is invalid; then nothing changes. The default refuses every call.
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        let _ = (pose, covariance);
+        Err(Error::InvalidParameter {
+            name: "relocalize".into(),
+            reason: format!(
+                "planner {:?} cannot re-seat robot {id}'s belief",
+                self.name()
+            ),
+        })
+    }
 
     /// Removes robot `id`. Fails if it is not in the team.
     fn remove_robot(&mut self, id: RobotId) -> Result<()>;

@@ -4,12 +4,11 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Point2, Vector3};
 
+use super::profile::RobotProfile;
 use super::step::{RobotId, RobotInput, StepInput};
-use crate::control::{MomentumDescent, MomentumGains};
+use crate::control::{MomentumDescent, MomentumGains, UnicycleTracker};
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
-use crate::estimation::{
-    Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Snapshot, Unicycle,
-};
+use crate::estimation::{Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Snapshot};
 use crate::geometry::{ConvexPolygon, Disk};
 
 /// One robot's own estimator and controller state.
@@ -21,6 +20,10 @@ pub(crate) struct Member {
     /// The last command sent, $(v, \omega)$: what a robot missing from a step's input is taken
     /// to have driven.
     pub last_command: nalgebra::Vector2<f64>,
+    /// The robot's own speed and turn limits.
+    pub tracker: UnicycleTracker,
+    /// Whether the robot has a landmark sensor; one without never fuses.
+    pub senses: bool,
     /// The state before the current step, to undo it if the step fails.
     saved: Saved,
 }
@@ -56,14 +59,16 @@ impl Team {
         self.members.iter().map(|m| m.id).collect()
     }
 
+    /// Adds robot `id` with its own `profile`. A robot without a sensor gets a filter built
+    /// with `placeholder_sensor`, which it never uses (it never fuses).
     #[allow(clippy::too_many_arguments)]
     pub fn add(
         &mut self,
         id: RobotId,
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
-        motion: &Unicycle,
-        sensor: &RangeBearing,
+        profile: &RobotProfile,
+        placeholder_sensor: &RangeBearing,
         slam: SlamOptions,
         gains: MomentumGains,
     ) -> Result<()> {
@@ -73,13 +78,23 @@ impl Team {
                 reason: format!("robot {id} is already in the team"),
             });
         }
-        let slam = EkfSlam::new(pose, covariance, motion.clone(), sensor.clone(), slam)?;
+        let tracker = profile.unicycle_tracker()?;
+        let sensor = profile.sensor.as_ref().unwrap_or(placeholder_sensor);
+        let slam = EkfSlam::new(
+            pose,
+            covariance,
+            profile.motion.clone(),
+            sensor.clone(),
+            slam,
+        )?;
         let descent = MomentumDescent::new(gains)?;
         self.index.insert(id, self.members.len());
         self.members.push(Member {
             id,
             slam,
             last_command: nalgebra::Vector2::zeros(),
+            tracker,
+            senses: profile.sensor.is_some(),
             saved: Saved {
                 slam: Snapshot::default(),
                 descent: descent.clone(),
@@ -87,6 +102,27 @@ impl Team {
             },
             descent,
         });
+        Ok(())
+    }
+
+    /// Replaces robot `id`'s filter by a fresh one at N(`pose`, `covariance`) with the same
+    /// models and options (its map is dropped); its momentum and last command are kept.
+    pub fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        let k = *self.index.get(&id).ok_or_else(|| unknown_robot(id))?;
+        let old = &self.members[k].slam;
+        let slam = EkfSlam::new(
+            pose,
+            covariance,
+            old.motion().clone(),
+            old.sensor().clone(),
+            *old.options(),
+        )?;
+        self.members[k].slam = slam;
         Ok(())
     }
 
@@ -189,7 +225,8 @@ impl Team {
             .map(|&(k, pos)| {
                 let r = pos.map(|p| &input.robots[p]);
                 let m = &mut self.members[k];
-                run_filter(&mut m.slam, r, m.last_command, k, input.dt, use_landmarks)
+                let fuse = use_landmarks && m.senses;
+                run_filter(&mut m.slam, r, m.last_command, k, input.dt, fuse)
             })
             .collect()
     }
@@ -217,11 +254,8 @@ impl Team {
             .map(|(k, m)| {
                 let (at, pos) = slot[k];
                 let r = pos.map(|p| &input.robots[p]);
-                let held = m.last_command;
-                (
-                    at,
-                    run_filter(&mut m.slam, r, held, k, input.dt, use_landmarks),
-                )
+                let (held, fuse) = (m.last_command, use_landmarks && m.senses);
+                (at, run_filter(&mut m.slam, r, held, k, input.dt, fuse))
             })
             .collect();
         done.sort_unstable_by_key(|&(pos, _)| pos);

@@ -29,6 +29,11 @@ pub struct StepRecord {
     pub true_cost: f64,
     /// The planner's expected cost $\mathcal H(b)$.
     pub expected_cost: f64,
+    /// Robot pairs in contact at the start of the step: true positions closer than the sum
+    /// of the two body radii, $\Vert p_i - p_j\Vert < \rho_i + \rho_j$ (for point robots,
+    /// only the same position). A state, not an event: a pair that stays in contact for
+    /// three steps counts three times.
+    pub collisions: usize,
 }
 
 impl StepRecord {
@@ -111,6 +116,12 @@ impl History {
             }
         }
         settled
+    }
+
+    /// The collisions of the whole run: the sum over steps of the pairs in contact at the
+    /// start of each step ([`StepRecord::collisions`]), i.e. pair-steps in contact.
+    pub fn collisions(&self) -> usize {
+        self.steps.iter().map(|s| s.collisions).sum()
     }
 
     /// Fraction of (robot, step) pairs whose true position lay in the robot's disk.

@@ -7,21 +7,25 @@
 //! coverage cost on the true Voronoi partition, whether each robot lay in its disk) and moves
 //! the robots.
 
+mod body;
+mod collision;
 mod history;
 #[cfg(feature = "scenario")]
 mod scenario;
 mod world;
 
+pub use body::RobotBody;
+pub use collision::count_contacts;
 pub use history::{History, StepRecord};
 #[cfg(feature = "scenario")]
 #[cfg_attr(docsrs, doc(cfg(feature = "scenario")))]
 pub use scenario::{
-    BoxedDensity, DensitySpec, GaussianSpec, LandmarksSpec, NoiseSpec, PlannerSpec, RegionSpec,
-    RobotsSpec, Scenario, SensorSpec,
+    BoxedDensity, DensitySpec, GaussianSpec, GroupNoiseSpec, GroupSensorSpec, GroupSpec,
+    LandmarksSpec, NoiseSpec, PlannerSpec, RegionSpec, RobotsSpec, Scenario, SensorSpec,
 };
 pub use world::World;
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, Vector2};
 
 use crate::coverage::{Density, coverage_cost};
 use crate::error::{Error, Result};
@@ -66,6 +70,64 @@ where
     P: Planner + ?Sized,
     D: Density + ?Sized,
 {
+    run_fed(world, planner, density, steps, dt, Feed::Sensors)
+}
+
+/// Runs `planner` in `world` as [`run`] does, but with perfect localisation: the oracle.
+///
+/// At the start of every step each robot's belief is re-seated on its true pose with zero
+/// covariance ([`Planner::relocalize`]), and the step's input carries zero odometry and no
+/// observations, so the filter's prediction leaves the estimate on the truth: the planner
+/// plans from the exact poses (its estimates' position error is zero) and its filters'
+/// covariance is one step's prediction noise at zero speed. The world still moves the robots
+/// with their motion noise. With [`Lloyd`](crate::planner::Lloyd) this is the certainty
+/// baseline of the comparison: what Lloyd would do if localisation were solved. Fails as
+/// [`run`] does, or if the planner cannot relocalize.
+///
+/// ```
+/// use coverage_control::sim::{Scenario, run_on_truth};
+///
+/// let s = Scenario::from_toml_str("steps = 10\n[robots]\ncount = 3\n")?;
+/// let mut lloyd = s.lloyd_planner()?;
+/// let history = run_on_truth(&mut s.world()?, &mut lloyd, &s.density()?, s.steps, s.dt)?;
+/// assert!(history.steps.iter().all(|step| step.mean_position_error() == 0.0));
+/// # Ok::<(), coverage_control::Error>(())
+/// ```
+pub fn run_on_truth<P, D>(
+    world: &mut World,
+    planner: &mut P,
+    density: &D,
+    steps: usize,
+    dt: f64,
+) -> Result<History>
+where
+    P: Planner + ?Sized,
+    D: Density + ?Sized,
+{
+    run_fed(world, planner, density, steps, dt, Feed::Truth)
+}
+
+/// What the planner is fed each step.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Feed {
+    /// The robots' odometry and observations.
+    Sensors,
+    /// The true poses (see [`run_on_truth`]).
+    Truth,
+}
+
+fn run_fed<P, D>(
+    world: &mut World,
+    planner: &mut P,
+    density: &D,
+    steps: usize,
+    dt: f64,
+    feed: Feed,
+) -> Result<History>
+where
+    P: Planner + ?Sized,
+    D: Density + ?Sized,
+{
     let ids = world.robot_ids().to_vec();
     if planner.robot_ids() != ids {
         return Err(Error::InvalidParameter {
@@ -84,7 +146,15 @@ where
         final_reports: Vec::new(),
     };
     for _ in 0..steps {
-        let observations = world.sense();
+        let mut observations = world.sense();
+        if feed == Feed::Truth {
+            for (&id, pose) in ids.iter().zip(world.poses()) {
+                planner.relocalize(id, *pose, Matrix3::zeros())?;
+            }
+            // The world's noise stream advances as in `run`; the planner sees none of it.
+            observations.iter_mut().for_each(Vec::clear);
+            odometry.iter_mut().for_each(|u| *u = Vector2::zeros());
+        }
         let input = StepInput {
             dt,
             robots: ids
@@ -122,6 +192,7 @@ where
                 .collect(),
             true_cost,
             expected_cost: out.expected_cost,
+            collisions: world.contacts(),
         });
         odometry = world.advance(&out.commands, dt)?;
         history.final_reports = out.reports;

@@ -7,7 +7,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::{History, World, run};
+use super::collision::PlacedBodies;
+use super::{History, RobotBody, World, run, run_on_truth};
 use crate::control::{MomentumGains, TrackerLimits};
 use crate::coverage::{Density, Gaussian, GaussianMixture, Uniform};
 use crate::error::{Error, Result};
@@ -15,7 +16,7 @@ use crate::estimation::{EkfSlam, RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::ConvexPolygon;
 use crate::planner::{
     Agent, AgentOptions, GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions,
-    Localization, Planner,
+    Localization, Planner, RobotProfile,
 };
 
 /// A robot's id and initial belief (pose mean, covariance).
@@ -65,6 +66,138 @@ pub struct Scenario {
     pub sensor: SensorSpec,
     /// Planner settings shared by both methods where they apply.
     pub planner: PlannerSpec,
+    /// Groups of robots with their own motion noise, sensor, speed limits and body radius.
+    /// The first group is the first `count` robots (ids 0, 1, …), the next group the next
+    /// ones, and so on; robots beyond the groups keep the scenario-wide settings. Default
+    /// none: one team of identical robots.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<GroupSpec>,
+}
+
+/// A group of robots that differ from the scenario-wide settings (a `[[groups]]` table).
+/// Every field but `count` is optional; what a group leaves out it takes from the scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroupSpec {
+    /// Number of robots in the group (at least 1).
+    pub count: usize,
+    /// Motion and sensor noise of the group; absent fields keep `[noise]`'s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<GroupNoiseSpec>,
+    /// The group's sensor: absent, the scenario's `[sensor]`; `sensor = "none"`, no landmark
+    /// sensor; a `[groups.sensor]` table, the scenario's with the fields it gives changed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<GroupSensorSpec>,
+    /// Speed limit, m/s; absent, `planner.max_speed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// Turn-rate limit, rad/s; absent, `planner.max_turn_rate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_turn_rate: Option<f64>,
+    /// Body radius, m; absent, `robots.body_radius`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_radius: Option<f64>,
+}
+
+/// A group's noise standard deviations; each absent one keeps the scenario's `[noise]` value.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GroupNoiseSpec {
+    /// Of the applied forward speed, m/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    /// Of the applied turn rate, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turn_rate: Option<f64>,
+    /// Of a range measurement, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+    /// Of a bearing measurement, rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bearing: Option<f64>,
+}
+
+/// A group's own sensor: none at all, or the scenario's with some fields changed.
+///
+/// In TOML, `sensor = "none"` or a table `[groups.sensor]` with `max_range` and/or
+/// `field_of_view_deg`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GroupSensorSpec {
+    /// The robots sense no landmarks.
+    None,
+    /// The scenario's sensor with the given fields changed.
+    Own {
+        /// Maximum range, m; absent, `sensor.max_range`.
+        max_range: Option<f64>,
+        /// Field of view, degrees; absent, `sensor.field_of_view_deg`.
+        field_of_view_deg: Option<f64>,
+    },
+}
+
+/// The table form of [`GroupSensorSpec::Own`].
+#[derive(Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[derive(Default)]
+struct OwnSensorTable {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_range: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    field_of_view_deg: Option<f64>,
+}
+
+impl Serialize for GroupSensorSpec {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Self::None => serializer.serialize_str("none"),
+            Self::Own {
+                max_range,
+                field_of_view_deg,
+            } => OwnSensorTable {
+                max_range: *max_range,
+                field_of_view_deg: *field_of_view_deg,
+            }
+            .serialize(serializer),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for GroupSensorSpec {
+    fn deserialize<De: serde::Deserializer<'de>>(
+        deserializer: De,
+    ) -> std::result::Result<Self, De::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = GroupSensorSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"none\" or a table with max_range and/or field_of_view_deg")
+            }
+            fn visit_str<E: serde::de::Error>(
+                self,
+                v: &str,
+            ) -> std::result::Result<Self::Value, E> {
+                if v == "none" {
+                    Ok(GroupSensorSpec::None)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                let t =
+                    OwnSensorTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(GroupSensorSpec::Own {
+                    max_range: t.max_range,
+                    field_of_view_deg: t.field_of_view_deg,
+                })
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 /// The region: an axis-aligned rectangle, or a convex polygon when `vertices` is given.
@@ -137,6 +270,10 @@ pub struct RobotsSpec {
     /// Standard deviations (x, y, θ) of the initial pose belief; the initial estimate is drawn
     /// from it around the truth. Default (0.05 m, 0.05 m, 0.02 rad).
     pub initial_std: [f64; 3],
+    /// Body radius of every robot not in a group, m: two robots closer than the sum of their
+    /// radii collide ([`StepRecord::collisions`](super::StepRecord::collisions)). Default 0,
+    /// point robots.
+    pub body_radius: f64,
 }
 
 /// The landmarks: explicit positions, or `count` spread over the region.
@@ -221,6 +358,7 @@ impl Default for Scenario {
             noise: NoiseSpec::default(),
             sensor: SensorSpec::default(),
             planner: PlannerSpec::default(),
+            groups: Vec::new(),
         }
     }
 }
@@ -248,6 +386,7 @@ impl Default for RobotsSpec {
             poses: None,
             margin: 0.5,
             initial_std: [0.05, 0.05, 0.02],
+            body_radius: 0.0,
         }
     }
 }
@@ -419,6 +558,8 @@ impl Scenario {
             return Err(field("robots.count", "must be at least 1"));
         }
         non_negative("robots.margin", self.robots.margin)?;
+        non_negative("robots.body_radius", self.robots.body_radius)?;
+        self.validate_groups(robots)?;
         for (k, s) in self.robots.initial_std.iter().enumerate() {
             non_negative(&format!("robots.initial_std[{k}]"), *s)?;
         }
@@ -463,6 +604,168 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// Checks every `[[groups]]` value, and that the groups fit in a team of `team` robots.
+    fn validate_groups(&self, team: usize) -> Result<()> {
+        let mut total = 0usize;
+        for (k, g) in self.groups.iter().enumerate() {
+            let at = |f: &str| format!("groups[{k}].{f}");
+            if g.count == 0 {
+                return Err(field(&at("count"), "must be at least 1"));
+            }
+            total = total.saturating_add(g.count);
+            if let Some(n) = &g.noise {
+                for (name, v) in [
+                    ("noise.speed", n.speed),
+                    ("noise.turn_rate", n.turn_rate),
+                    ("noise.range", n.range),
+                    ("noise.bearing", n.bearing),
+                ] {
+                    if let Some(v) = v {
+                        positive(&at(name), v)?;
+                    }
+                }
+            }
+            if let Some(GroupSensorSpec::Own {
+                max_range,
+                field_of_view_deg,
+            }) = &g.sensor
+            {
+                if let Some(r) = max_range {
+                    positive(&at("sensor.max_range"), *r)?;
+                }
+                if let Some(fov) = field_of_view_deg {
+                    let fov = positive(&at("sensor.field_of_view_deg"), *fov)?;
+                    if fov > 360.0 {
+                        return Err(field(
+                            &at("sensor.field_of_view_deg"),
+                            format!("must be at most 360, got {fov}"),
+                        ));
+                    }
+                }
+            }
+            if let Some(v) = g.max_speed {
+                positive(&at("max_speed"), v)?;
+            }
+            if let Some(v) = g.max_turn_rate {
+                positive(&at("max_turn_rate"), v)?;
+            }
+            if let Some(v) = g.body_radius {
+                non_negative(&at("body_radius"), v)?;
+            }
+        }
+        if total > team {
+            return Err(field(
+                "groups",
+                format!("the groups' counts add up to {total} robots, more than the team's {team}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The group robot `k` (in id order) belongs to, if any.
+    fn group_of(&self, k: usize) -> Option<&GroupSpec> {
+        let mut end = 0usize;
+        self.groups.iter().find(|g| {
+            end = end.saturating_add(g.count);
+            k < end
+        })
+    }
+
+    /// The models of one robot: of its group where the group says, else the scenario's.
+    fn robot_model(&self, group: Option<&GroupSpec>) -> Result<RobotModel> {
+        let Some(g) = group else {
+            return Ok(RobotModel {
+                grouped: false,
+                profile: RobotProfile {
+                    motion: self.motion()?,
+                    sensor: Some(self.sensor()?),
+                    tracker: self.tracker(),
+                },
+                body_radius: self.robots.body_radius,
+            });
+        };
+        let noise = g.noise.clone().unwrap_or_default();
+        let n = &self.noise;
+        let std = |own: Option<f64>, shared: f64| own.unwrap_or(shared);
+        let motion = Unicycle::new(Matrix2::from_diagonal(&Vector2::new(
+            std(noise.speed, n.speed).powi(2),
+            std(noise.turn_rate, n.turn_rate).powi(2),
+        )))?;
+        let sensor = match &g.sensor {
+            Some(GroupSensorSpec::None) => None,
+            own => {
+                let (range, fov) = match own {
+                    Some(GroupSensorSpec::Own {
+                        max_range,
+                        field_of_view_deg,
+                    }) => (*max_range, *field_of_view_deg),
+                    _ => (None, None),
+                };
+                Some(RangeBearing::new(
+                    Matrix2::from_diagonal(&Vector2::new(
+                        std(noise.range, n.range).powi(2),
+                        std(noise.bearing, n.bearing).powi(2),
+                    )),
+                    range.unwrap_or(self.sensor.max_range),
+                    fov.unwrap_or(self.sensor.field_of_view_deg)
+                        .to_radians()
+                        .min(TAU),
+                )?)
+            }
+        };
+        Ok(RobotModel {
+            grouped: true,
+            profile: RobotProfile {
+                motion,
+                sensor,
+                tracker: TrackerLimits {
+                    max_speed: g.max_speed.unwrap_or(self.planner.max_speed),
+                    max_turn_rate: g.max_turn_rate.unwrap_or(self.planner.max_turn_rate),
+                    ..self.tracker()
+                },
+            },
+            body_radius: g.body_radius.unwrap_or(self.robots.body_radius),
+        })
+    }
+
+    /// Every robot's models, in id order.
+    fn robot_models(&self) -> Result<Vec<RobotModel>> {
+        (0..self.team_size())
+            .map(|k| self.robot_model(self.group_of(k)))
+            .collect()
+    }
+
+    /// The number of robots: the explicit poses, or `robots.count`.
+    pub fn team_size(&self) -> usize {
+        self.robots
+            .poses
+            .as_ref()
+            .map_or(self.robots.count, Vec::len)
+    }
+
+    /// Each robot's planner profile (motion model, sensor or none, tracker limits), in id
+    /// order: its group's where it is in one, else the scenario-wide models.
+    pub fn robot_profiles(&self) -> Result<Vec<RobotProfile>> {
+        Ok(self
+            .robot_models()?
+            .into_iter()
+            .map(|m| m.profile)
+            .collect())
+    }
+
+    /// Each robot's true models and body radius for the [`World`], in id order.
+    pub fn robot_bodies(&self) -> Result<Vec<RobotBody>> {
+        Ok(self
+            .robot_models()?
+            .into_iter()
+            .map(|m| RobotBody {
+                motion: m.profile.motion,
+                sensor: m.profile.sensor,
+                body_radius: m.body_radius,
+            })
+            .collect())
     }
 
     /// The region.
@@ -520,11 +823,24 @@ impl Scenario {
     }
 
     /// The robots' true initial poses: given, or drawn uniformly in the region shrunk by the
-    /// margin (rejection sampling in its bounding box), headings uniform.
+    /// margin (rejection sampling in its bounding box), headings uniform. Random placement
+    /// of a team with bodies also rejects a position where the robot would touch one placed
+    /// before (robots cannot start inside each other); a team of point robots is placed
+    /// without that check.
     pub fn initial_poses(&self) -> Result<Vec<Vector3<f64>>> {
         if let Some(p) = &self.robots.poses {
             return Ok(p.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect());
         }
+        let radii: Vec<f64> = (0..self.robots.count)
+            .map(|k| {
+                self.group_of(k)
+                    .and_then(|g| g.body_radius)
+                    .unwrap_or(self.robots.body_radius)
+            })
+            .collect();
+        // Without bodies nothing is checked, so point teams are placed as they always were.
+        let bodies = radii.iter().any(|&r| r > 0.0);
+        let mut placed = PlacedBodies::default();
         let region = self.region()?;
         let (lo, hi) = region.bounding_box();
         let m = self.robots.margin;
@@ -534,12 +850,19 @@ impl Scenario {
         while out.len() < self.robots.count {
             tries += 1;
             if tries > 10_000 * self.robots.count.max(1) {
-                return Err(field("robots.margin", "leaves no room to place the robots"));
+                return Err(field(
+                    "robots.margin",
+                    "leaves no room to place the robots (with their body radii)",
+                ));
             }
             let q = Point2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
+            let r = radii[out.len()];
             // For a point of a convex polygon, the distance to the boundary is the smallest
             // distance to an edge line.
-            if region.signed_distance_inside(&q) >= m {
+            if region.signed_distance_inside(&q) >= m && !(bodies && placed.touches(&q, r)) {
+                if bodies {
+                    placed.insert(&q, r);
+                }
                 out.push(Vector3::new(
                     q.x,
                     q.y,
@@ -626,17 +949,25 @@ impl Scenario {
             self.seed,
         )?
         .with_landmark_ids(self.landmarks.known_ids);
-        for (id, pose) in self.initial_poses()?.into_iter().enumerate() {
-            world.add_robot(id as u32, pose)?;
+        let bodies = self.robot_bodies()?;
+        for ((id, pose), body) in self.initial_poses()?.into_iter().enumerate().zip(bodies) {
+            world.add_robot_with_body(id as u32, pose, body)?;
         }
         Ok(world)
     }
 
     /// Adds the team to a planner: each robot's initial estimate is its true pose plus a draw
-    /// from the initial belief, with that belief's covariance.
+    /// from the initial belief, with that belief's covariance. A robot in a group is added
+    /// with its group's profile ([`Planner::add_robot_with_profile`]), the others with
+    /// [`Planner::add_robot`] (the planner's own models, which are the scenario's).
     pub fn add_team<P: Planner + ?Sized>(&self, planner: &mut P) -> Result<()> {
-        for (id, pose, cov) in self.initial_beliefs()? {
-            planner.add_robot(id, pose, cov)?;
+        let models = self.robot_models()?;
+        for ((id, pose, cov), model) in self.initial_beliefs()?.into_iter().zip(models) {
+            if model.grouped {
+                planner.add_robot_with_profile(id, pose, cov, &model.profile)?;
+            } else {
+                planner.add_robot(id, pose, cov)?;
+            }
         }
         Ok(())
     }
@@ -668,20 +999,24 @@ impl Scenario {
         };
         self.initial_beliefs()?
             .into_iter()
-            .map(|(id, pose, cov)| {
-                let slam = EkfSlam::new(
-                    pose,
-                    cov,
-                    self.motion()?,
-                    self.sensor()?,
-                    options.coverage.slam,
-                )?;
+            .zip(self.robot_models()?)
+            .map(|((id, pose, cov), model)| {
+                let RobotProfile {
+                    motion,
+                    sensor,
+                    tracker,
+                } = model.profile;
+                // A robot without a sensor gets no observations from the world.
+                let sensor = sensor.map_or_else(|| self.sensor(), Ok)?;
+                let slam = EkfSlam::new(pose, cov, motion, sensor, options.coverage.slam)?;
+                let mut own = options.clone();
+                own.coverage.tracker = tracker;
                 Agent::new(
                     id,
                     self.region()?,
                     self.density()?,
                     Localization::Slam(Box::new(slam)),
-                    options.clone(),
+                    own,
                 )
             })
             .collect()
@@ -751,6 +1086,19 @@ impl Scenario {
         run(&mut world, planner, &self.density()?, self.steps, self.dt)
     }
 
+    /// Runs any planner (team added) in a fresh world of this scenario fed the true poses:
+    /// the oracle of [`run_on_truth`].
+    pub fn run_on_truth_with<P: Planner + ?Sized>(&self, planner: &mut P) -> Result<History> {
+        let mut world = self.world()?;
+        run_on_truth(&mut world, planner, &self.density()?, self.steps, self.dt)
+    }
+
+    /// Runs the Lloyd baseline on the true positions ([`run_on_truth`]): Lloyd with perfect
+    /// localisation, the reference for what localisation error costs.
+    pub fn run_lloyd_on_truth(&self) -> Result<History> {
+        self.run_on_truth_with(&mut self.lloyd_planner()?)
+    }
+
     /// Runs the paper's method.
     pub fn run_guaranteed(&self) -> Result<History> {
         self.run_with(&mut self.guaranteed_planner()?)
@@ -760,6 +1108,14 @@ impl Scenario {
     pub fn run_lloyd(&self) -> Result<History> {
         self.run_with(&mut self.lloyd_planner()?)
     }
+}
+
+/// One robot's resolved models.
+struct RobotModel {
+    /// Whether the robot is in a `[[groups]]` entry.
+    grouped: bool,
+    profile: RobotProfile,
+    body_radius: f64,
 }
 
 fn standard_normal(rng: &mut StdRng) -> f64 {

@@ -4,6 +4,8 @@ use nalgebra::{Point2, Vector2, Vector3};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
+use super::body::RobotBody;
+use super::collision::count_valid;
 use crate::error::{Error, Result, ensure_finite, ensure_positive};
 use crate::estimation::{MotionModel, Observation, ObservationModel, RangeBearing, Unicycle};
 use crate::geometry::ConvexPolygon;
@@ -11,12 +13,17 @@ use crate::planner::{RobotCommand, RobotId};
 
 /// A simulated world: a region with landmarks and a team of unicycles.
 ///
-/// Each [`advance`](World::advance) applies the commands with control noise drawn from the
-/// motion model's $Q$ (the true motion), keeps robots inside the region (the walls stop them),
-/// and reports the commanded controls as odometry — the robots' filters know their commands,
-/// not the noise. [`sense`](World::sense) returns each robot's noisy range-bearing
-/// measurements of the landmarks in its view. All randomness comes from one seeded generator,
-/// so a configuration and a seed give the same run.
+/// Each [`advance`](World::advance) applies the commands with control noise drawn from each
+/// robot's motion model's $Q$ (the true motion), keeps robots inside the region (the walls
+/// stop them), and reports the commanded controls as odometry — the robots' filters know their
+/// commands, not the noise. [`sense`](World::sense) returns each robot's noisy range-bearing
+/// measurements of the landmarks in its sensor's view (none for a robot without a sensor).
+/// Robots added with [`add_robot`](World::add_robot) share the world's motion model and
+/// sensor and are points; [`add_robot_with_body`](World::add_robot_with_body) gives one its
+/// own ([`RobotBody`]), with a body radius for [`contacts`](World::contacts). Bodies do not
+/// stop each other: robots pass through one another, and contacts are only counted. All
+/// randomness comes from one seeded generator, so a configuration and a seed give the same
+/// run.
 ///
 /// ```
 /// use coverage_control::estimation::{RangeBearing, Unicycle};
@@ -44,6 +51,7 @@ pub struct World {
     sensor: RangeBearing,
     ids: Vec<RobotId>,
     poses: Vec<Vector3<f64>>,
+    bodies: Vec<RobotBody>,
     report_ids: bool,
     rng: StdRng,
 }
@@ -68,6 +76,7 @@ impl World {
             sensor,
             ids: Vec::new(),
             poses: Vec::new(),
+            bodies: Vec::new(),
             report_ids: true,
             rng: StdRng::seed_from_u64(seed),
         })
@@ -81,8 +90,23 @@ impl World {
         self
     }
 
-    /// Places robot `id` at `pose`; its position must lie in the region.
+    /// Places robot `id` at `pose`, a point robot with the world's motion model and sensor;
+    /// its position must lie in the region.
     pub fn add_robot(&mut self, id: RobotId, pose: Vector3<f64>) -> Result<()> {
+        let body = RobotBody::point(self.motion.clone(), Some(self.sensor.clone()));
+        self.add_robot_with_body(id, pose, body)
+    }
+
+    /// Places robot `id` at `pose` with its own motion noise, sensor (or none) and body
+    /// radius. Fails, adding nothing, if the id is taken, the pose is not finite or lies
+    /// outside the region, or the body radius is negative or not finite.
+    pub fn add_robot_with_body(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        body: RobotBody,
+    ) -> Result<()> {
+        body.validate()?;
         for (k, v) in pose.iter().enumerate() {
             ensure_finite(format!("robot {id} pose component {k}"), *v)?;
         }
@@ -102,6 +126,7 @@ impl World {
         }
         self.ids.push(id);
         self.poses.push(pose);
+        self.bodies.push(body);
         Ok(())
     }
 
@@ -110,6 +135,7 @@ impl World {
         let k = self.index(id)?;
         self.ids.remove(k);
         self.poses.remove(k);
+        self.bodies.remove(k);
         Ok(())
     }
 
@@ -143,12 +169,25 @@ impl World {
         &self.landmarks
     }
 
-    /// The sensor model.
+    /// Each robot's true models and body, in the order of [`robot_ids`](Self::robot_ids).
+    pub fn bodies(&self) -> &[RobotBody] {
+        &self.bodies
+    }
+
+    /// The number of robot pairs whose bodies touch now
+    /// ([`count_contacts`](super::count_contacts) on the true positions and body radii).
+    pub fn contacts(&self) -> usize {
+        // Every body radius was checked when its robot was added.
+        let radii: Vec<f64> = self.bodies.iter().map(|b| b.body_radius).collect();
+        count_valid(&self.positions(), &radii)
+    }
+
+    /// The sensor of robots added with [`add_robot`](Self::add_robot).
     pub fn sensor(&self) -> &RangeBearing {
         &self.sensor
     }
 
-    /// The motion model.
+    /// The motion model of robots added with [`add_robot`](Self::add_robot).
     pub fn motion(&self) -> &Unicycle {
         &self.motion
     }
@@ -163,14 +202,19 @@ impl World {
             })
     }
 
-    /// Each robot's noisy measurements of the landmarks in view, in robot order.
+    /// Each robot's noisy measurements of the landmarks in its sensor's view, in robot order
+    /// (always empty for a robot without a sensor).
     pub fn sense(&mut self) -> Vec<Vec<Observation>> {
         let mut all = Vec::with_capacity(self.poses.len());
-        for pose in &self.poses {
+        for (pose, body) in self.poses.iter().zip(&self.bodies) {
             let mut seen = Vec::new();
+            let Some(sensor) = &body.sensor else {
+                all.push(seen);
+                continue;
+            };
             for (id, l) in self.landmarks.iter().enumerate() {
-                if self.sensor.in_view(pose, l) {
-                    let z = self.sensor.sample(pose, l, &mut self.rng);
+                if sensor.in_view(pose, l) {
+                    let z = sensor.sample(pose, l, &mut self.rng);
                     // Noise can push a very close landmark's range below zero; a real sensor
                     // reports no return then.
                     if z.x <= 0.0 {
@@ -229,11 +273,12 @@ impl World {
         // (a normal draw beyond that has probability below 1e-800), so that the loop below,
         // which draws, cannot fail half-way and leave some robots moved and the stream
         // advanced.
-        let spread = {
-            let q = self.motion.control_noise();
-            Vector2::new(q.m11.max(0.0).sqrt(), q.m22.max(0.0).sqrt()) * 64.0
-        };
         for (c, &k) in commands.iter().zip(&targets) {
+            let motion = &self.bodies[k].motion;
+            let spread = {
+                let q = motion.control_noise();
+                Vector2::new(q.m11.max(0.0).sqrt(), q.m22.max(0.0).sqrt()) * 64.0
+            };
             let u = c.control();
             for du in [
                 Vector2::zeros(),
@@ -242,7 +287,7 @@ impl World {
                 Vector2::new(spread.x, -spread.y),
                 Vector2::new(-spread.x, spread.y),
             ] {
-                let next = self.motion.propagate(&self.poses[k], &(u + du), dt);
+                let next = motion.propagate(&self.poses[k], &(u + du), dt);
                 if !next.iter().all(|v| v.is_finite()) {
                     return Err(Error::NonFinite {
                         what: format!("robot {} next pose (command too large for dt {dt})", c.id),
@@ -256,8 +301,9 @@ impl World {
         let mut next_poses = Vec::with_capacity(commands.len());
         for (c, &k) in commands.iter().zip(&targets) {
             let u = c.control();
-            let applied = self.motion.sample_control(&u, &mut rng);
-            let mut next = self.motion.propagate(&self.poses[k], &applied, dt);
+            let motion = &self.bodies[k].motion;
+            let applied = motion.sample_control(&u, &mut rng);
+            let mut next = motion.propagate(&self.poses[k], &applied, dt);
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(Error::NonFinite {
                     what: format!("robot {} next pose", c.id),
