@@ -341,7 +341,28 @@ fn planner_target(rng: &mut StdRng) -> Outcome {
 }
 
 fn scenario_target(rng: &mut StdRng) -> Outcome {
-    let mut text = Scenario::paper()
+    let mut base = Scenario::paper();
+    // Half the time a team with robot groups, every group field given, mutated as well.
+    if rng.random_range(0..2) == 0 {
+        base.robots.body_radius = 0.1;
+        base.groups = vec![coverage_control::sim::GroupSpec {
+            count: 3,
+            noise: Some(coverage_control::sim::GroupNoiseSpec {
+                speed: Some(0.25),
+                turn_rate: Some(0.25),
+                range: Some(0.1),
+                bearing: Some(0.05),
+            }),
+            sensor: Some(coverage_control::sim::GroupSensorSpec::Own {
+                max_range: Some(1.5),
+                field_of_view_deg: Some(120.0),
+            }),
+            max_speed: Some(0.3),
+            max_turn_rate: Some(1.0),
+            body_radius: Some(0.2),
+        }];
+    }
+    let mut text = base
         .to_toml_string()
         .map_err(|e| e.to_string())?
         .into_bytes();
