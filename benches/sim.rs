@@ -35,10 +35,10 @@ fn brute_force(p: &[Point2<f64>], r: &[f64]) -> usize {
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("contacts");
-    for n in [100, 1_000, 10_000] {
+    for n in [100, 300, 1_000, 10_000] {
         let p = positions(n);
         let r = vec![BODY_RADIUS; n];
-        group.bench_with_input(BenchmarkId::new("rtree", n), &n, |b, _| {
+        group.bench_with_input(BenchmarkId::new("count_contacts", n), &n, |b, _| {
             b.iter(|| black_box(count_contacts(black_box(&p), &r).expect("valid radii")))
         });
         if n <= 1_000 {

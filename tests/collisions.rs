@@ -18,11 +18,13 @@ fn brute_force(positions: &[Point2<f64>], radii: &[f64]) -> usize {
     n
 }
 
-/// Up to 80 robots in a 6 m square (crowded enough for many contacts at radius 0.3), some
-/// of them copies of others (exact coincidences), radii up to `max_radius`.
+/// Up to 600 robots in a 10 m square (crowded enough for many contacts at radius 0.3), some
+/// of them copies of others (exact coincidences), radii up to `max_radius`. Most draws are
+/// larger than the 200 robots up to which the count compares every pair, so the tree is
+/// what is tested.
 fn configuration(max_radius: f64) -> impl Strategy<Value = (Vec<Point2<f64>>, Vec<f64>)> {
     (
-        prop::collection::vec((0.0..6.0f64, 0.0..6.0f64, 0.0..=max_radius), 0..80),
+        prop::collection::vec((0.0..10.0f64, 0.0..10.0f64, 0.0..=max_radius), 0..600),
         prop::collection::vec(any::<prop::sample::Index>(), 0..10),
     )
         .prop_map(|(robots, copies)| {

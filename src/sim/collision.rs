@@ -2,7 +2,7 @@
 
 use nalgebra::Point2;
 use rstar::RTree;
-use rstar::primitives::GeomWithData;
+use rstar::primitives::{GeomWithData, Rectangle};
 
 use crate::error::{Error, Result, ensure_non_negative};
 
@@ -16,9 +16,10 @@ pub(crate) fn in_contact(d: f64, a: f64, b: f64) -> bool {
 /// $p_i$, $p_j$ are closer than the sum of their body radii,
 /// $\Vert p_i - p_j\Vert < \rho_i + \rho_j$, or coincide (so point robots, $\rho = 0$, count only at the same position).
 ///
-/// An R-tree of the positions answers each robot's query for neighbours within
-/// $\rho_i + \max_j \rho_j$, so a thousand robots with small bodies cost about
-/// $O(n \log n)$, not the $O(n^2)$ of comparing every pair. Fails, before anything is
+/// An R-tree of the bodies' bounding boxes, joined with itself, yields the pairs whose boxes
+/// meet, so a thousand robots with small bodies cost about $O(n \log n)$, not the $O(n^2)$
+/// of comparing every pair (which teams up to 200 robots do: it is faster there).
+/// Fails, before anything is
 /// counted, if the slices differ in length or a radius is negative or not finite.
 ///
 /// ```
@@ -48,32 +49,44 @@ pub fn count_contacts(positions: &[Point2<f64>], radii: &[f64]) -> Result<usize>
     Ok(count_valid(positions, radii))
 }
 
+/// Teams up to this size compare every pair: below it that beats building a tree
+/// (`benches/sim.rs`).
+const ALL_PAIRS_UP_TO: usize = 200;
+
 /// [`count_contacts`] for inputs already checked: equal lengths, radii finite and ≥ 0.
 pub(crate) fn count_valid(positions: &[Point2<f64>], radii: &[f64]) -> usize {
-    if positions.len() < 2 {
-        return 0;
-    }
-    let largest = radii.iter().copied().fold(0.0, f64::max);
-    let tree = RTree::bulk_load(
-        positions
-            .iter()
-            .enumerate()
-            .map(|(k, p)| GeomWithData::new([p.x, p.y], k))
-            .collect(),
-    );
-    let mut count = 0;
-    for (i, p) in positions.iter().enumerate() {
-        // A little wider than the contact distance, so rounding in the tree's squared
-        // distances cannot drop a pair; the exact test below decides.
-        let reach = (radii[i] + largest) * (1.0 + 1e-9);
-        for hit in tree.locate_within_distance([p.x, p.y], reach * reach) {
-            let j = hit.data;
-            if j > i && in_contact((p - positions[j]).norm(), radii[i], radii[j]) {
-                count += 1;
+    let n = positions.len();
+    if n <= ALL_PAIRS_UP_TO {
+        let mut count = 0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (positions[i] - positions[j]).norm();
+                count += usize::from(in_contact(d, radii[i], radii[j]));
             }
         }
+        return count;
     }
-    count
+    // Each robot's box of half-width ρ, padded so that rounding in the box corners cannot
+    // drop a touching pair; the exact test below decides.
+    let boxes: Vec<_> = positions
+        .iter()
+        .zip(radii)
+        .enumerate()
+        .map(|(k, (p, &r))| {
+            let pad = r * (1.0 + 1e-9) + 4.0 * f64::EPSILON * p.x.abs().max(p.y.abs());
+            let corners = ([p.x - pad, p.y - pad], [p.x + pad, p.y + pad]);
+            GeomWithData::new(Rectangle::from_corners(corners.0, corners.1), k)
+        })
+        .collect();
+    let tree = RTree::bulk_load(boxes);
+    // Two bodies can touch only if their boxes meet: one traversal of the tree against
+    // itself finds those pairs, each in both orders (and every box with itself).
+    tree.intersection_candidates_with_other_tree(&tree)
+        .filter(|(a, b)| {
+            let (i, j) = (a.data, b.data);
+            i < j && in_contact((positions[i] - positions[j]).norm(), radii[i], radii[j])
+        })
+        .count()
 }
 
 /// Bodies placed one at a time, for placing robots apart: does a new body touch any placed?

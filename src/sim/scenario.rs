@@ -135,9 +135,8 @@ pub enum GroupSensorSpec {
 }
 
 /// The table form of [`GroupSensorSpec::Own`].
-#[derive(Serialize, Deserialize)]
+#[derive(Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-#[derive(Default)]
 struct OwnSensorTable {
     #[serde(skip_serializing_if = "Option::is_none")]
     max_range: Option<f64>,
