@@ -148,6 +148,8 @@ pub struct GuaranteedCoverage<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: GuaranteedCoverageOptions,
+    /// The limits of robots added without a profile of their own.
+    tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
     gv: Vec<Cell>,
@@ -167,12 +169,14 @@ impl<D: Density> GuaranteedCoverage<D> {
         options: GuaranteedCoverageOptions,
     ) -> Result<Self> {
         options.validate()?;
+        let tracker = UnicycleTracker::new(options.tracker)?;
         Ok(Self {
             region,
             density,
             motion,
             sensor,
             options,
+            tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
             gv: Vec::new(),
@@ -223,7 +227,7 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
         let profile = RobotProfile {
             motion: self.motion.clone(),
             sensor: Some(self.sensor.clone()),
-            tracker: self.options.tracker,
+            tracker: *self.tracker.limits(),
         };
         self.add_robot_with_profile(id, pose, covariance, &profile)
     }

@@ -83,6 +83,8 @@ pub struct Lloyd<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: LloydOptions,
+    /// The limits of robots added without a profile of their own.
+    tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
 }
@@ -100,13 +102,14 @@ impl<D: Density> Lloyd<D> {
         ensure_positive("gain", options.gain)?;
         ensure_positive("moment_tolerance", options.moment_tolerance)?;
         ensure_non_negative("arrival_tolerance", options.arrival_tolerance)?;
-        UnicycleTracker::new(options.tracker)?;
+        let tracker = UnicycleTracker::new(options.tracker)?;
         Ok(Self {
             region,
             density,
             motion,
             sensor,
             options,
+            tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
         })
@@ -122,7 +125,7 @@ impl<D: Density> Lloyd<D> {
         RobotProfile {
             motion: self.motion.clone(),
             sensor: Some(self.sensor.clone()),
-            tracker: self.options.tracker,
+            tracker: *self.tracker.limits(),
         }
     }
 
