@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::coverage_law::CoverageLaw;
 use super::law::{Share, Shared, law_gradient, shares, steer};
+use super::profile::RobotProfile;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
@@ -166,6 +167,7 @@ pub struct GuaranteedCoverage<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: GuaranteedCoverageOptions,
+    /// The limits of robots added without a profile of their own.
     tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
@@ -255,16 +257,34 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
     ) -> Result<()> {
-        self.team.add(
-            id,
-            pose,
-            covariance,
-            &self.motion,
-            &self.sensor,
-            self.options.slam,
-            self.options.gains,
-        )?;
+        let profile = RobotProfile {
+            motion: self.motion.clone(),
+            sensor: Some(self.sensor.clone()),
+            tracker: *self.tracker.limits(),
+        };
+        self.add_robot_with_profile(id, pose, covariance, &profile)
+    }
+
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
+        let (sensor, slam, gains) = (&self.sensor, self.options.slam, self.options.gains);
+        self.team
+            .add(id, pose, covariance, profile, sensor, slam, gains)?;
         self.team.set_body_radius(id, self.options.body_radius)
+    }
+
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.team.relocalize(id, pose, covariance)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {
@@ -374,7 +394,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 member.id,
                 &mut member.descent,
                 &member.slam.pose(),
-                &self.tracker,
+                &member.tracker,
                 &gradient,
                 step_limit,
                 self.options.arrival_tolerance,

@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::Planner;
 use super::law::steer;
+use super::profile::RobotProfile;
 use super::step::{RobotId, RobotReport, StepInput, StepOutput};
 use super::team::{Prepared, Team};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
@@ -94,6 +95,7 @@ pub struct Lloyd<D> {
     motion: Unicycle,
     sensor: RangeBearing,
     options: LloydOptions,
+    /// The limits of robots added without a profile of their own.
     tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
@@ -127,6 +129,15 @@ impl<D: Density> Lloyd<D> {
         &self.options
     }
 
+    /// The profile of a robot added without one: the planner's own models and limits.
+    fn own_profile(&self) -> RobotProfile {
+        RobotProfile {
+            motion: self.motion.clone(),
+            sensor: Some(self.sensor.clone()),
+            tracker: *self.tracker.limits(),
+        }
+    }
+
     fn gains(&self) -> MomentumGains {
         MomentumGains {
             step_size: self.options.gain,
@@ -151,16 +162,30 @@ impl<D: Density> Planner for Lloyd<D> {
         pose: Vector3<f64>,
         covariance: Matrix3<f64>,
     ) -> Result<()> {
+        let profile = self.own_profile();
+        self.add_robot_with_profile(id, pose, covariance, &profile)
+    }
+
+    fn add_robot_with_profile(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+        profile: &RobotProfile,
+    ) -> Result<()> {
         let gains = self.gains();
-        self.team.add(
-            id,
-            pose,
-            covariance,
-            &self.motion,
-            &self.sensor,
-            self.options.slam,
-            gains,
-        )
+        let (sensor, slam) = (&self.sensor, self.options.slam);
+        self.team
+            .add(id, pose, covariance, profile, sensor, slam, gains)
+    }
+
+    fn relocalize(
+        &mut self,
+        id: RobotId,
+        pose: Vector3<f64>,
+        covariance: Matrix3<f64>,
+    ) -> Result<()> {
+        self.team.relocalize(id, pose, covariance)
     }
 
     fn remove_robot(&mut self, id: RobotId) -> Result<()> {
@@ -207,7 +232,7 @@ impl<D: Density> Lloyd<D> {
                 member.id,
                 &mut member.descent,
                 &member.slam.pose(),
-                &self.tracker,
+                &member.tracker,
                 &(mean - target),
                 None,
                 self.options.arrival_tolerance,
