@@ -3,9 +3,9 @@
 //! `--table variants` (the default): the proposed method, Lloyd, and variants (no momentum,
 //! Nesterov, lower confidence, the centroid-error term, unknown ids, no arrival tolerance,
 //! odometry only) on the paper's scenario. `--table methods`: Lloyd on the estimates, the
-//! paper's law and Lloyd on the true positions (the oracle) on four scenarios — the paper's,
-//! `examples/heterogeneous.toml`, `sparse_landmarks.toml` and `crowded.toml` — with
-//! collisions.
+//! paper's law, the safe power law and Lloyd on the true positions (the oracle) on four
+//! scenarios — the paper's, `examples/heterogeneous.toml`, `sparse_landmarks.toml` and
+//! `crowded.toml` — with collisions.
 //!
 //! `cargo run --release --example ablation -- [--table variants|methods] [--scenario FILE]...
 //! [--seeds N] [--steps K]` prints a Markdown table; `--scenario` (repeatable) replaces the
@@ -24,7 +24,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 enum Table {
     /// Variants of the proposed method (and Lloyd) on one scenario.
     Variants,
-    /// Lloyd on the estimates, the paper's law and Lloyd on the truth, on several scenarios.
+    /// Lloyd on the estimates, the paper's law, the safe power law and Lloyd on the truth, on
+    /// several scenarios.
     Methods,
 }
 
@@ -63,7 +64,8 @@ fn main() -> common::AnyResult<()> {
     if scenarios.is_empty() {
         scenarios.push(Scenario::paper());
         if matches!(args.table, Table::Methods) {
-            let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples");
+            // The examples package lives in examples/, beside the scenario files.
+            let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
             for file in METHOD_SCENARIOS {
                 scenarios.push(common::load_scenario(&dir.join(file))?);
             }

@@ -515,3 +515,37 @@ fn relocalize_refuses_an_unknown_robot_and_a_bad_belief() {
     let after = lloyd.step(&StepInput { dt: 0.1, robots }).unwrap();
     assert_eq!(after.reports[0].pose, Vector3::new(1.0, 3.0, 0.5));
 }
+
+/// `planner.law` selects the law in a file, and each robot's body radius reaches the planner:
+/// under SafePower, a crowded team whose disks hold never brings two bodies into contact.
+#[test]
+fn scenario_law_and_body_radii_reach_the_planner() -> Result<(), Box<dyn std::error::Error>> {
+    use coverage_control::planner::CoverageLaw;
+    let text =
+        "steps = 60\n[robots]\ncount = 24\nbody_radius = 0.3\n[planner]\nlaw = \"safe_power\"\n";
+    let s = Scenario::from_toml_str(text)?;
+    assert_eq!(s.planner.law, CoverageLaw::SafePower);
+    assert_eq!(Scenario::from_toml_str(&s.to_toml_string()?)?, s);
+    assert!(Scenario::from_toml_str("[planner]\nlaw = \"fast\"\n").is_err());
+    assert_eq!(Scenario::paper().planner.law, CoverageLaw::Paper);
+
+    // The same team with and without bodies in the planner: the bodies change the commands.
+    let with_bodies = s.run_guaranteed()?;
+    let mut pointless = s.clone();
+    pointless.robots.body_radius = 0.0;
+    let mut planner = pointless.guaranteed_planner()?;
+    let mut world = s.world()?;
+    let without =
+        coverage_control::sim::run(&mut world, &mut planner, &s.density()?, s.steps, s.dt)?;
+    assert_ne!(with_bodies.final_cost(), without.final_cost());
+
+    // While every disk has held since the start, no two bodies touch.
+    for step in &with_bodies.steps {
+        if step.inside_disk.iter().all(|&b| b) {
+            assert_eq!(step.collisions, 0, "bodies touched with every disk holding");
+        } else {
+            break;
+        }
+    }
+    Ok(())
+}

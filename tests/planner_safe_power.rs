@@ -6,7 +6,7 @@
 
 use coverage_control::coverage::{Gaussian, moments};
 use coverage_control::estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle};
-use coverage_control::geometry::{ConvexPolygon, convex_depth, shrink_convex, voronoi_cells};
+use coverage_control::geometry::{Cell, ConvexPolygon, convex_depth, shrink_convex, voronoi_cells};
 use coverage_control::planner::{
     Agent, AgentOptions, CoverageLaw, GuaranteedCoverage, GuaranteedCoverageOptions, Localization,
     LocalizationInput, Planner, RobotInput, StepInput, StepOutput,
@@ -123,32 +123,35 @@ fn equal_covariances_give_lloyd_on_the_estimates() {
     }
 }
 
-/// Checks every robot's commanded next mean against gV ⊖ (r + b) from its report.
+/// Checks every robot's commanded next mean against its safe set: gV ⊖ (r + b) when the mean
+/// is that deep in gV, else the Voronoi cell of the means ⊖ (r + b) (recomputed here with
+/// `voronoi_cells`, an independent route), else a move toward the inside of the latter.
 fn check_steps_in_safe_sets(out: &StepOutput, body: &[f64]) -> Result<(), TestCaseError> {
+    let centres: Vec<Point2<f64>> = out.reports.iter().map(|r| r.disk.center()).collect();
+    let voronoi = voronoi_cells(&region(), &centres).unwrap();
     for (k, (r, c)) in out.reports.iter().zip(&out.commands).enumerate() {
         let mean = r.disk.center();
         let next = mean + c.velocity * DT;
         let margin = r.disk.radius() + body[k];
-        let safe = shrink_convex(&r.cell, margin).unwrap();
-        match convex_depth(&r.cell, &mean) {
-            Some(depth) if depth > margin => {
-                let after = convex_depth(&r.cell, &next).unwrap();
-                prop_assert!(
-                    after >= margin - 1e-9,
-                    "robot {k}: depth {after} < {margin}"
-                );
-                prop_assert!(
-                    safe.contains(&next),
-                    "robot {k}: {next} not in gV ⊖ {margin}"
-                );
-            }
-            _ if safe.is_empty() => {
+        let deep_in = |cell: &Cell| convex_depth(cell, &mean).is_some_and(|d| d > margin + 1e-9);
+        let kept_in = |cell: &Cell| convex_depth(cell, &next).is_some_and(|d| d >= margin - 1e-9);
+        if deep_in(&r.cell) {
+            prop_assert!(kept_in(&r.cell), "robot {k}: {next} not in gV ⊖ {margin}");
+        } else if deep_in(&voronoi[k]) {
+            prop_assert!(
+                kept_in(&voronoi[k]),
+                "robot {k}: {next} not in V(μ) ⊖ {margin}"
+            );
+        } else {
+            let safe = shrink_convex(&voronoi[k], margin).unwrap();
+            if safe.is_empty() {
                 prop_assert_eq!(c.velocity, Vector2::zeros(), "robot {} must stay", k);
+            } else {
+                prop_assert!(
+                    safe.contains(&r.target),
+                    "robot {k} heads outside its safe set"
+                );
             }
-            _ => prop_assert!(
-                safe.contains(&r.target),
-                "robot {k} heads outside its safe set"
-            ),
         }
         prop_assert!(r.target.x.is_finite() && r.target.y.is_finite());
     }

@@ -189,6 +189,10 @@ pub fn methods() -> Vec<NamedMethod> {
             run: Scenario::run_guaranteed,
         },
         NamedMethod {
+            name: "safe power law (power cells, kept in gV)",
+            run: Scenario::run_safe_power,
+        },
+        NamedMethod {
             name: "Lloyd on the true positions (oracle)",
             run: Scenario::run_lloyd_on_truth,
         },

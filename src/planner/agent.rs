@@ -575,8 +575,14 @@ impl<D: Density + MaybeSync> Agent<D> {
         let safe_power = options.law == CoverageLaw::SafePower;
         // Under the paper's law a robot with an empty gV heads for its Voronoi cell's centroid
         // (limited likewise).
-        let voronoi = if !safe_power && gv.is_empty() {
-            let mut cell = self.partitioner.voronoi_cell(0, &self.region, &sites)?;
+        // Under SafePower the Voronoi cell of the means bounds the step where gV is too thin:
+        // computed as a power cell of equal weights, as the team planner does.
+        let voronoi = if safe_power || gv.is_empty() {
+            let mut cell = if safe_power {
+                power_cell(0, &self.region, &sites, &vec![0.0; sites.len()])?
+            } else {
+                self.partitioner.voronoi_cell(0, &self.region, &sites)?
+            };
             if let Some(limit) = certified_radius
                 && extent(&cell, &sites[0]) > limit
             {

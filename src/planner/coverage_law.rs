@@ -61,18 +61,25 @@
 /// grown for its age still has a gVᵢ inside $V_i(p(t_k))$. Periods that are not
 /// synchronised across robots are not covered.
 ///
-/// **When the robot is not deep enough.** If $\mu_i$ is less than $r_i + b_i$ deep in gVᵢ
-/// but $gV_i \ominus (r_i + b_i)$ is not empty, the robot heads straight for that safe set's
-/// vertex average (inside it, by convexity), at most that far and at the speed limit; such a
-/// recovery period carries no certificate. If the safe set is empty (gVᵢ empty, or too thin
-/// for the body and the disk) the robot stays: zero step, momentum dropped, until its own or
-/// its neighbours' disks shrink or the neighbours move away.
+/// **When gV is too thin.** If $\mu_i$ is less than $r_i + b_i$ deep in gVᵢ, the step is kept
+/// in the Voronoi cell $V_i(\mu)$ of the *means* instead, shrunk likewise:
+/// $\Vert w_i\Vert \le \operatorname{depth}_{V_i(\mu)}(\mu_i) - r_i - b_i$. That certifies less —
+/// not that the robot stays in its true Voronoi cell — but still that no two bodies meet: by
+/// the same triangle inequality robot $i$'s body stays on its side of every bisector of the
+/// means, which every robot computes alike from the shared disk centres, and
+/// $gV_i \subseteq V_i(\mu)$ (a mean lies in its own disk), so robots taking either kind of
+/// step are kept apart by the same lines. If $\mu_i$ is not even $r_i + b_i$ deep in
+/// $V_i(\mu)$ (a neighbour's mean is closer than about twice that), the robot backs off
+/// toward the vertex average of $V_i(\mu) \ominus (r_i + b_i)$, at most that far, without a
+/// certificate; if that set is empty it stays. (A first version stayed whenever gV was too
+/// thin: crowded neighbours then waited for each other for good, and motion noise, which moves
+/// a robot commanded to stand still, drifted the waiting robots into contact.)
 ///
 /// **Reports.** `cell` and `outer_cell` are gVᵢ and dgVᵢ and `centroid_error_bound` is
 /// Proposition 1's, as under `Paper`; `centroid` is the centroid of the power cell (`None`
 /// when it has no mass), `expected_cost` its share of $J$, and `target` the point steered
-/// to: the power centroid normally, the safe set's vertex average in recovery, the mean
-/// itself when staying.
+/// to: the power centroid normally, the vertex average of $V_i(\mu) \ominus (r_i + b_i)$ when
+/// backing off, the mean itself when staying.
 ///
 /// ```
 /// use coverage_control::coverage::Gaussian;
@@ -110,13 +117,14 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 #[cfg_attr(
     any(feature = "serde", feature = "scenario"),
-    derive(serde::Serialize, serde::Deserialize)
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
 )]
 pub enum CoverageLaw {
     /// The paper's law: momentum descent on the gV centroid.
     #[default]
     Paper,
     /// Descent of the expected cost over the power cells, each step kept inside
-    /// $gV_i \ominus (r_i + b_i)$.
+    /// $gV_i \ominus (r_i + b_i)$, or where that is too thin inside $V_i(\mu) \ominus (r_i + b_i)$.
     SafePower,
 }

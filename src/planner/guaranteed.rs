@@ -353,10 +353,28 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             }
         }
         // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty
-        // (the paper's law only).
-        let voronoi = if !safe_power && gv.iter().any(Cell::is_empty) {
+        // (the paper's law). SafePower keeps steps in the Voronoi cells of the means where gV
+        // is too thin: computed as power cells of equal weights, the route an on-board agent
+        // takes for its own cell, so that both give the same bits.
+        let voronoi = if safe_power {
             let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-            Some(self.partitioner.voronoi_cells(&self.region, &sites)?)
+            let mut cells = Vec::new();
+            if let Err(e) =
+                power_cells_into(&self.region, &sites, &vec![0.0; sites.len()], &mut cells)
+            {
+                self.power = power;
+                return Err(e);
+            }
+            Some(cells)
+        } else if gv.iter().any(Cell::is_empty) {
+            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
+            match self.partitioner.voronoi_cells(&self.region, &sites) {
+                Ok(cells) => Some(cells),
+                Err(e) => {
+                    self.power = power;
+                    return Err(e);
+                }
+            }
         } else {
             None
         };

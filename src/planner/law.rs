@@ -23,8 +23,10 @@ pub(crate) struct Shared<'a, D> {
     pub density: &'a D,
     pub options: &'a GuaranteedCoverageOptions,
     pub disks: &'a [Disk],
-    /// The team's ordinary Voronoi cells about the disk centres, computed once in a step in
-    /// which some robot's gV cell is empty (its fallback target).
+    /// The team's ordinary Voronoi cells about the disk centres: under the paper's law,
+    /// computed in a step in which some robot's gV cell is empty (its fallback target); under
+    /// [`CoverageLaw::SafePower`], every step (the cell a robot's step is kept in when gV is
+    /// too thin), index-aligned like `power`.
     pub voronoi: Option<&'a [Cell]>,
     /// Under [`CoverageLaw::SafePower`], the power cells of the disk centres, index-aligned
     /// with `disks` (robot `i`'s at `i`; an on-board agent passes its own alone, at 0).
@@ -137,27 +139,38 @@ impl<D: Density> Shared<'_, D> {
         };
         let centroid = power.centroid();
         let margin = self.disks[i].radius() + body_radius;
+        let buffered = self.voronoi.and_then(|cells| cells.get(i));
         let (target, step_limit) = match convex_depth(gv, mean) {
-            Some(depth) if depth > margin => (centroid.unwrap_or(*mean), depth - margin),
-            _ => {
-                // Not deep enough: head for the safe set, or stay if there is none.
-                let safe = shrink_convex(gv, margin)?;
-                if safe.is_empty() {
-                    (*mean, 0.0)
-                } else {
-                    let v = safe.vertices();
-                    let sum = v.iter().fold(Vector2::zeros(), |acc, p| acc + p.coords);
-                    let aim = Point2::from(sum / v.len() as f64);
-                    (aim, (aim - mean).norm())
+            // Deep in gV: the body stays in the true Voronoi cell.
+            Some(depth) if depth > margin => (centroid.unwrap_or(*mean), Some(depth - margin)),
+            // Deep in the Voronoi cell of the means: the body stays on the robot's side of
+            // every bisector of the means, which every robot computes alike (and gV lies
+            // inside that cell, so robots of either kind keep apart).
+            _ => match buffered.and_then(|cell| convex_depth(cell, mean).map(|d| (cell, d))) {
+                Some((_, depth)) if depth > margin => {
+                    (centroid.unwrap_or(*mean), Some(depth - margin))
                 }
-            }
+                // Too close to a neighbour: back off toward the inside of that cell, or stay.
+                Some((cell, _)) => {
+                    let safe = shrink_convex(cell, margin)?;
+                    if safe.is_empty() {
+                        (*mean, Some(0.0))
+                    } else {
+                        let v = safe.vertices();
+                        let sum = v.iter().fold(Vector2::zeros(), |acc, p| acc + p.coords);
+                        let aim = Point2::from(sum / v.len() as f64);
+                        (aim, Some((aim - mean).norm()))
+                    }
+                }
+                None => (*mean, Some(0.0)),
+            },
         };
         Ok(Aim {
             gv_mass: self.mass(gv)?,
             expected: expected_cell_cost(&power, mean, covariance)?,
             centroid,
             target,
-            step_limit: Some(step_limit),
+            step_limit,
         })
     }
 

@@ -15,8 +15,8 @@ use crate::error::{Error, Result};
 use crate::estimation::{EkfSlam, RangeBearing, SlamOptions, Unicycle};
 use crate::geometry::ConvexPolygon;
 use crate::planner::{
-    Agent, AgentOptions, GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions,
-    Localization, Planner, RobotProfile,
+    Agent, AgentOptions, CoverageLaw, GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd,
+    LloydOptions, Localization, Planner, RobotProfile,
 };
 
 /// A robot's id and initial belief (pose mean, covariance).
@@ -337,6 +337,10 @@ pub struct PlannerSpec {
     pub centroid_error_weight: f64,
     /// Distance to the target under which a robot counts as arrived, m. Default 0.02.
     pub arrival_tolerance: f64,
+    /// The law of [`guaranteed_planner`](Scenario::guaranteed_planner) and
+    /// [`agents`](Scenario::agents): `"paper"` (the default) or `"safe_power"`
+    /// ([`CoverageLaw`]); each robot's body radius is its group's or `robots.body_radius`.
+    pub law: CoverageLaw,
 }
 
 impl Default for Scenario {
@@ -434,6 +438,7 @@ impl Default for PlannerSpec {
             use_landmarks: true,
             centroid_error_weight: 0.0,
             arrival_tolerance: 0.02,
+            law: CoverageLaw::Paper,
         }
     }
 }
@@ -1010,6 +1015,7 @@ impl Scenario {
                 let slam = EkfSlam::new(pose, cov, motion, sensor, options.coverage.slam)?;
                 let mut own = options.clone();
                 own.coverage.tracker = tracker;
+                own.coverage.body_radius = model.body_radius;
                 Agent::new(
                     id,
                     self.region()?,
@@ -1037,6 +1043,9 @@ impl Scenario {
         let (region, density, motion, sensor) = self.planner_parts()?;
         let mut planner = GuaranteedCoverage::new(region, density, motion, sensor, options)?;
         self.add_team(&mut planner)?;
+        for (id, body) in self.robot_bodies()?.iter().enumerate() {
+            planner.set_body_radius(id as u32, body.body_radius)?;
+        }
         Ok(planner)
     }
 
@@ -1057,6 +1066,7 @@ impl Scenario {
             use_landmarks: p.use_landmarks,
             centroid_error_weight: p.centroid_error_weight,
             slam: self.slam_options(),
+            law: p.law,
             ..GuaranteedCoverageOptions::default()
         }
     }
@@ -1101,6 +1111,15 @@ impl Scenario {
     /// Runs the paper's method.
     pub fn run_guaranteed(&self) -> Result<History> {
         self.run_with(&mut self.guaranteed_planner()?)
+    }
+
+    /// Runs [`guaranteed_planner`](Self::guaranteed_planner) with the
+    /// [`CoverageLaw::SafePower`] law, whatever `planner.law` says: the power-cell target with
+    /// each step kept inside the robot's gV cell shrunk by its disk and body radii.
+    pub fn run_safe_power(&self) -> Result<History> {
+        let mut s = self.clone();
+        s.planner.law = CoverageLaw::SafePower;
+        s.run_guaranteed()
     }
 
     /// Runs the Lloyd baseline.
