@@ -1,11 +1,15 @@
-//! Moments of one cell and of a 1,000-cell partition under each kind of density.
+//! Moments of one cell and of a 1,000-cell partition under each kind of density, and the
+//! Lloyd step's geometry and moments: the bounded Voronoi partition of N random sites plus
+//! every cell's moments under the paper's Gaussian scaled to the region, at the default
+//! tolerance.
 
 use std::hint::black_box;
 
-use coverage_control::coverage::{Density, Gaussian, GridDensity, Uniform, moments};
-use coverage_control::geometry::ConvexPolygon;
-use criterion::{Criterion, criterion_group, criterion_main};
+use coverage_control::coverage::{Density, Gaussian, GridDensity, Moments, Uniform, moments};
+use coverage_control::geometry::{Cell, ConvexPolygon, Partitioner};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Point2, Vector2};
+use rand::{RngExt, SeedableRng};
 
 /// A hexagon of radius ~1.5 around (5, 5): a typical cell of the 10×10 paper region.
 fn one_cell() -> ConvexPolygon {
@@ -89,5 +93,58 @@ fn bench(c: &mut Criterion) {
     all.finish();
 }
 
-criterion_group!(benches, bench);
+/// `n` uniform random sites in a √n × √n square (unit mean spacing, as in the geometry
+/// bench) and the paper's Gaussian scaled to it: centre at 0.2·side, σ = √12.5·side/10.
+fn lloyd_scenario(n: usize) -> (ConvexPolygon, Vec<Point2<f64>>, Gaussian) {
+    let side = (n as f64).sqrt();
+    let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(side, side))
+        .expect("valid square");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(n as u64);
+    let sites = (0..n)
+        .map(|_| Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side)))
+        .collect();
+    let density = Gaussian::isotropic(
+        Point2::new(0.2 * side, 0.2 * side),
+        12.5_f64.sqrt() * side / 10.0,
+    )
+    .expect("valid");
+    (region, sites, density)
+}
+
+/// One Lloyd step's geometry and moments: V into reused cells, then every cell's moments.
+fn lloyd_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lloyd_step");
+    group.sample_size(20);
+    for n in [100, 1_000, 10_000] {
+        let (region, sites, density) = lloyd_scenario(n);
+        let mut p = Partitioner::new();
+        let mut cells: Vec<Cell> = Vec::new();
+        let mut out: Vec<Moments> = Vec::with_capacity(n);
+        group.bench_with_input(BenchmarkId::new("voronoi_and_moments", n), &n, |b, _| {
+            b.iter(|| {
+                p.voronoi_cells_into(&region, &sites, &mut cells)
+                    .expect("ok");
+                out.clear();
+                for cell in &cells {
+                    out.push(moments(cell, &density).expect("ok"));
+                }
+                black_box(&out);
+            })
+        });
+        p.voronoi_cells_into(&region, &sites, &mut cells)
+            .expect("ok");
+        group.bench_with_input(BenchmarkId::new("moments_only", n), &n, |b, _| {
+            b.iter(|| {
+                out.clear();
+                for cell in &cells {
+                    out.push(moments(black_box(cell), &density).expect("ok"));
+                }
+                black_box(&out);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, lloyd_step);
 criterion_main!(benches);

@@ -143,5 +143,29 @@ fn against_geo(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, partitions, against_geo, planner_step);
+/// gV and dgV at the issue-15 tolerance, 10⁻⁶ (the scenario of [`partitions`]).
+fn fine_tolerance(c: &mut Criterion) {
+    const FINE: f64 = 1e-6;
+    let mut group = c.benchmark_group("partition_1e-6");
+    group.sample_size(10);
+    for n in [100, 1_000, 10_000] {
+        let (region, disks) = scenario(n);
+        let mut p = Partitioner::new();
+        group.bench_with_input(BenchmarkId::new("guaranteed", n), &n, |b, _| {
+            b.iter(|| black_box(p.guaranteed_cells(&region, &disks, FINE).expect("ok")))
+        });
+        group.bench_with_input(BenchmarkId::new("dual_guaranteed", n), &n, |b, _| {
+            b.iter(|| black_box(p.dual_guaranteed_cells(&region, &disks, FINE).expect("ok")))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    partitions,
+    against_geo,
+    planner_step,
+    fine_tolerance
+);
 criterion_main!(benches);

@@ -18,11 +18,14 @@ use std::hint::black_box;
 
 use coverage_control::planner::{
     Agent, AgentInput, AgentOptions, DiskMessage, Localization, LocalizationInput, Planner,
-    RobotInput, StepInput,
 };
-use coverage_control::sim::{DensitySpec, Scenario, run};
+use coverage_control::sim::{DensitySpec, Scenario};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+
+#[path = "../tests/common/warmed.rs"]
+mod warmed;
+use warmed::warmed;
 
 const LANDMARKS: usize = 50;
 const WARM_UP_STEPS: usize = 5;
@@ -46,26 +49,6 @@ pub fn scaled_scenario(robots: usize) -> Scenario {
     s.landmarks.count = LANDMARKS;
     s.sensor.max_range = 1.2 * side / (LANDMARKS as f64).sqrt();
     s
-}
-
-/// A warmed-up planner and the step input it is benched on.
-fn warmed<P: Planner>(s: &Scenario, mut planner: P) -> (P, StepInput) {
-    let mut world = s.world().expect("a valid world");
-    let density = s.density().expect("a valid density");
-    run(&mut world, &mut planner, &density, s.steps, s.dt).expect("warm-up runs");
-    let input = StepInput {
-        dt: s.dt,
-        robots: planner
-            .robot_ids()
-            .into_iter()
-            .zip(world.sense())
-            .map(|(id, observations)| RobotInput {
-                observations,
-                ..RobotInput::new(id, Vector2::zeros())
-            })
-            .collect(),
-    };
-    (planner, input)
 }
 
 fn bench(c: &mut Criterion) {

@@ -189,25 +189,24 @@ pub(crate) fn ensure_finite(what: impl Into<String>, value: f64) -> Result<f64> 
 #[allow(dead_code)] // used by later layers
 /// Fails with [`Error::NonFinite`] or [`Error::NonPositive`] unless `value` is finite and > 0.
 pub(crate) fn ensure_positive(what: impl Into<String>, value: f64) -> Result<f64> {
+    // The name becomes a `String` only on failure: these checks run every step.
+    if value.is_finite() && value > 0.0 {
+        return Ok(value);
+    }
     let what = what.into();
     let value = ensure_finite(what.clone(), value)?;
-    if value > 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::NonPositive { what, value })
-    }
+    Err(Error::NonPositive { what, value })
 }
 
 #[allow(dead_code)] // used by later layers
 /// Fails with [`Error::NonFinite`] or [`Error::Negative`] unless `value` is finite and ≥ 0.
 pub(crate) fn ensure_non_negative(what: impl Into<String>, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        return Ok(value);
+    }
     let what = what.into();
     let value = ensure_finite(what.clone(), value)?;
-    if value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::Negative { what, value })
-    }
+    Err(Error::Negative { what, value })
 }
 
 /// Fails with [`Error::NonFinite`] unless both coordinates of a point are finite.
@@ -215,6 +214,9 @@ pub(crate) fn ensure_finite_point(
     what: impl Into<String>,
     p: &nalgebra::Point2<f64>,
 ) -> Result<()> {
+    if p.x.is_finite() && p.y.is_finite() {
+        return Ok(());
+    }
     let what = what.into();
     ensure_finite(format!("{what} x"), p.x)?;
     ensure_finite(format!("{what} y"), p.y)?;
