@@ -65,29 +65,21 @@ const INV: [f64; SERIES_LEN] = {
 /// of mass at least `mass_low`, mass bound `mass_bound`, radius `size` about o. The
 /// certificate in [`recursion_moments`] still charges the truncation in full; this only
 /// avoids carrying powers that cannot matter.
-fn series_order(
-    size: f64,
-    ox: f64,
-    mass_bound: f64,
-    mass_low: f64,
-    rel_tol: f64,
-    ls: usize,
-) -> usize {
+fn series_order(size: f64, ox: f64, mass_bound: f64, mass_low: f64, rel_tol: f64) -> usize {
     let budget = 0.025 * rel_tol * mass_low;
     let limit = [budget, budget * size, budget * size * size];
+    // The l-chains are the l = 0 chain times size^l (the seeds are, and the recursion is
+    // linear), and so are their limits: checking l = 0 checks them all.
     let mut order = 6;
     while order < SERIES_ORDER + 2 {
-        let fits = (0..ls).all(|l| {
-            let mut e = [0.0; SERIES_LEN];
-            e[order] = size.powi((order + l) as i32) * mass_bound;
-            e[order - 1] = size.powi((order - 1 + l) as i32) * mass_bound;
-            for k in (0..order - 1).rev() {
-                e[k] = (ox * e[k + 1] + e[k + 2]) / (k + 1) as f64;
-            }
-            // A_{k,l} with k + l ≤ 2 enter the moments of order k + l.
-            (0..3 - l).all(|k| e[k] <= limit[k + l])
-        });
-        if fits {
+        let mut e = [0.0; SERIES_LEN];
+        e[order] = size.powi(order as i32) * mass_bound;
+        e[order - 1] = size.powi((order - 1) as i32) * mass_bound;
+        for k in (0..order - 1).rev() {
+            e[k] = (ox * e[k + 1] + e[k + 2]) * INV[k];
+        }
+        // A_{k,0} with k ≤ 2 enter the moments of order k.
+        if (0..3).all(|k| e[k] <= limit[k]) {
             return order;
         }
         order += 2;
@@ -113,13 +105,15 @@ fn add_rule_bound<const LS: usize>(
         }
         None => (f64::INFINITY, 1.0, 1.0),
     });
-    for l in 0..LS {
-        let mut t = factors.map(|(k0, rx, ry)| (k0 * ry.powi(l as i32), rx));
-        for j in 1..=order {
-            for (v, rx) in &mut t {
-                *v *= *rx;
-            }
-            out[l][j] += t[0].0.min(t[1].0);
+    // t[l][e]: every (l, ellipse) product chain advances together, so the chains overlap.
+    let mut t: [[f64; 2]; LS] =
+        std::array::from_fn(|l| factors.map(|(k0, _, ry)| k0 * ry.powi(l as i32)));
+    let rx = factors.map(|(_, rx, _)| rx);
+    for j in 1..=order {
+        for (l, tl) in t.iter_mut().enumerate() {
+            tl[0] *= rx[0];
+            tl[1] *= rx[1];
+            out[l][j] += tl[0].min(tl[1]);
         }
     }
 }
@@ -139,7 +133,10 @@ fn propagate(
     for l in 0..ls {
         e[l][order - 1] = tail[l][0];
         e[l][order] = tail[l][1];
-        for k in (0..order - 1).rev() {
+    }
+    // k outside, l inside: the l-chains' serial recursions overlap.
+    for k in (0..order - 1).rev() {
+        for l in 0..ls {
             e[l][k] = (be[l][k + 1] + ox * e[l][k + 1] + e[l][k + 2]) * INV[k]
                 + a.map_or(0.0, |a| 4.0 * f64::EPSILON * a[l][k].abs());
         }
@@ -157,7 +154,6 @@ pub(crate) fn recursion_moments(
     rel_tol: f64,
     wanted: Wanted,
 ) -> Option<Assembled> {
-    let ls = wanted.ls();
     let mut area2 = 0.0;
     for k in 0..n {
         let (a, c) = (vertex(k), vertex((k + 1) % n));
@@ -173,7 +169,7 @@ pub(crate) fn recursion_moments(
     let mass_bound = 0.5 * area2 * (-0.5 * reach * reach).exp();
     let mass_low = 0.5 * area2 * (-0.5 * (on + size) * (on + size)).exp();
     let ox = o.x.abs();
-    let order = series_order(size, ox, mass_bound, mass_low, rel_tol, ls);
+    let order = series_order(size, ox, mass_bound, mass_low, rel_tol);
     // Every edge in one piece first; should the bound fail, once more in quarters (the rule's
     // bound falls like the 14th power of the piece's length).
     for pieces in [1, 4] {
@@ -206,14 +202,14 @@ fn edge_integrals<const LS: usize>(
     order: usize,
     pieces: usize,
 ) -> (Table, Table) {
-    // The 7 nodes padded to 8 with a zero weight, so the per-power sums run in even lanes.
-    let mut rule = [(0.0, 0.0); 8];
-    rule[..7].copy_from_slice(&gauss7());
+    let rule = gauss7();
     let reach = PolygonReach::new(o, size);
     let mut b: Table = [[0.0; SERIES_LEN]; 3];
     let mut be: Table = [[0.0; SERIES_LEN]; 3];
     // Σ over pieces of |h_y| max w, for the rounding charge.
     let mut rounding_mass = 0.0;
+    // One node's powers ξ^j, j = 1..=order (rewritten for every node).
+    let mut pw = [0.0; SERIES_LEN];
     for k in 0..n {
         let (a, c) = (vertex(k), vertex((k + 1) % n));
         let d = c - a;
@@ -223,11 +219,8 @@ fn edge_integrals<const LS: usize>(
         let h = d / (2 * pieces) as f64;
         for p in 0..pieces {
             let mid = a + d * ((p as f64 + 0.5) / pieces as f64);
-            // Node values, then all powers of ξ at once across the nodes.
-            let (mut coef, mut xi, mut pw) = ([[0.0; 8]; LS], [0.0; 8], [1.0; 8]);
             let (mut e_max, mut w_mid) = (0.0_f64, 0.0);
-            // The pad (node 7) keeps its zero coefficients.
-            for (i, &(x, wi)) in rule.iter().enumerate().take(7) {
+            for (i, &(x, wi)) in rule.iter().enumerate() {
                 let q = mid + h * x;
                 let e = (-0.5 * q.coords.norm_squared()).exp();
                 e_max = e_max.max(e);
@@ -235,23 +228,20 @@ fn edge_integrals<const LS: usize>(
                 if i == 3 {
                     w_mid = e;
                 }
-                xi[i] = q.x - o.x;
+                // The node's powers of ξ, then each row of B takes them times the node's
+                // weight: a loop over j with independent iterations (it vectorises).
+                let xi = q.x - o.x;
+                let mut power = 1.0;
+                for v in &mut pw[1..=order] {
+                    power *= xi;
+                    *v = power;
+                }
                 let mut cw = wi * e * h.y;
-                for row in coef.iter_mut() {
-                    row[i] = cw;
-                    cw *= q.y - o.y;
-                }
-            }
-            for j in 1..=order {
-                for i in 0..8 {
-                    pw[i] *= xi[i];
-                }
-                for l in 0..LS {
-                    let mut sum = 0.0;
-                    for i in 0..8 {
-                        sum += coef[l][i] * pw[i];
+                for row in b.iter_mut().take(LS) {
+                    for (bj, pj) in row[1..=order].iter_mut().zip(&pw[1..=order]) {
+                        *bj += cw * pj;
                     }
-                    b[l][j] += sum;
+                    cw *= q.y - o.y;
                 }
             }
             add_rule_bound::<LS>(mid, h, w_mid, o, &reach, order, &mut be);
@@ -292,8 +282,8 @@ fn assemble(
     let ls = wanted.ls();
     // a[l][k] for k = 0..order, then the bounds: rule and rounding, truncation, arithmetic.
     let mut a: Table = [[0.0; SERIES_LEN]; 3];
-    for l in 0..ls {
-        for k in (0..order - 1).rev() {
+    for k in (0..order - 1).rev() {
+        for l in 0..ls {
             let next2 = if k + 2 < order - 1 { a[l][k + 2] } else { 0.0 };
             a[l][k] = (b[l][k + 1] + ox_signed * a[l][k + 1] + next2) * INV[k];
         }
