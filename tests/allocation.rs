@@ -7,9 +7,9 @@
 //! Each filter's update returns its
 //! [`UpdateReport`](coverage_control::estimation::UpdateReport), one vector per robot that
 //! observed something. Beyond those, measured on the paper's scenario: the team's per-step
-//! vectors (`planner/team.rs`: about one per robot), the R-tree that the gV/dgV partition
-//! bulk-loads every step (`rstar`: about one node vector per robot) and `delaunator`'s
-//! triangulation for the team Voronoi (a dozen vectors). A breakdown by call site showed
+//! vectors (`planner/team.rs`: about one per robot), the law's shares and the covariances
+//! (one vector each) and `delaunator`'s triangulation for the team Voronoi (a dozen
+//! vectors). A breakdown by call site showed
 //! no allocation in the partition's cells, envelopes and search buffers, the moments or
 //! the bound once warm.
 //! The test pins those counts with an upper bound linear in the team's size, so that a
@@ -130,10 +130,12 @@ fn planners_allocate_little_beyond_their_output() {
         let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
         let ours = internal_allocations("GuaranteedCoverage", ours, &input);
         eprintln!("{robots} robots: {lloyd} (Lloyd), {ours} (GuaranteedCoverage)");
-        // Measured: 34–37 and 39–42 for 8 robots, 69–96 and 122–149 for 32.
+        // Measured: 34–37 and 28 for 8 robots, 69–96 and 87 for 32.
         assert!(lloyd <= 3 * robots + 20, "Lloyd, {robots} robots: {lloyd}");
+        // With `parallel`, rayon's threads take their own partition workspaces: 43 and 120.
+        let per_robot = if cfg!(feature = "parallel") { 4 } else { 3 };
         assert!(
-            ours <= 5 * robots + 20,
+            ours <= per_robot * robots + 20,
             "GuaranteedCoverage, {robots} robots: {ours}"
         );
     }

@@ -13,7 +13,8 @@
 //! come from one polar lower-envelope routine with exact breakpoints, the hyperbolic arcs
 //! sampled so that the computed gV lies inside the exact one and the computed dgV contains
 //! the exact one (see [`Partitioner`]). Robots that cannot affect a cell are pruned exactly
-//! with a nearest-first R-tree search.
+//! with a nearest-first search (a bucket grid for the team, an R-tree for the Voronoi
+//! fallback).
 //!
 //! This layer knows nothing of densities or filters.
 
@@ -26,6 +27,7 @@ mod envelope;
 #[cfg(test)]
 mod parry_glue;
 mod partition;
+mod point_grid;
 mod polygon;
 
 pub use cell::{Cell, CellKind};

@@ -35,8 +35,8 @@
 //!
 //! # Pruning
 //!
-//! Neighbours are visited in increasing distance $d$ from $c_i$ (an R-tree, `rstar`, for a
-//! team; a sort for one robot) and the visit stops once no later robot can reach the cell
+//! Neighbours are visited in increasing distance $d$ from $c_i$ (range queries on a bucket
+//! grid rebuilt in place for a team; a sort for one robot) and the visit stops once no later robot can reach the cell
 //! built so far, whose farthest point is at distance $R$ from $c_i$: for gV when
 //! $(d - r_i - r_{\max})/2 > R$, for dgV when $(d + r_i)/2 > R$, for V when $d/2 > R$. These
 //! bounds are the closest approach of each curve to $c_i$, so the pruned cell equals the
@@ -68,11 +68,9 @@
 //!   fails with [`Error::InvalidParameter`] naming the tolerance (the outputs are then left
 //!   as they were).
 
-use std::ops::ControlFlow;
-
 use nalgebra::Point2;
+use rstar::RTree;
 use rstar::primitives::GeomWithData;
-use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
@@ -81,6 +79,7 @@ use super::delaunay_voronoi::{
 };
 use super::disk::Disk;
 use super::envelope::Envelope;
+use super::point_grid::PointGrid;
 use super::polygon::ConvexPolygon;
 use crate::error::{Error, Result, ensure_finite_point, ensure_positive};
 
@@ -114,6 +113,8 @@ pub struct Partitioner {
     dgv: Envelope,
     clip: ClipBuffers,
     by_distance: Vec<(f64, usize)>,
+    /// The team's centres in buckets, for the gV/dgV range queries.
+    grid: PointGrid,
     /// Cells of the call before last, filled by the next call and swapped with the caller's
     /// on success (so a failed call leaves the caller's cells as they were).
     spare_gv: Vec<Cell>,
@@ -125,7 +126,7 @@ pub struct Partitioner {
 struct Job<'a> {
     region: &'a ConvexPolygon,
     disks: &'a [Disk],
-    tree: &'a RTree<IndexedPoint>,
+    grid: &'a PointGrid,
     r_max: f64,
     guess: f64,
     tolerance: f64,
@@ -148,7 +149,7 @@ impl Job<'_> {
     ) -> Result<()> {
         let mut build = p.start(self.region, self.disks, i, self.r_max, self.wanted, true);
         // Inputs were checked, so this cannot fail; the outputs are complete either way.
-        p.feed_from_tree(&mut build, self.disks, self.tree, self.guess)?;
+        p.feed_from_grid(&mut build, self.disks, self.grid, self.guess)?;
         if let Some(cell) = gv {
             p.emit(
                 CellKind::Guaranteed,
@@ -524,24 +525,24 @@ impl Partitioner {
         reach * (1.0 + 1e-9) + 1e-300
     }
 
-    /// Feeds robot `i`'s neighbours from the team's R-tree, nearest first (ties by index, as
+    /// Feeds robot `i`'s neighbours from the team's bucket grid, nearest first (ties by index, as
     /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
     ///
     /// Range queries replace a nearest-neighbour walk: the robots within `guess` in order,
     /// then, while the envelopes still reach farther, the next annulus out to the current
     /// [`reach`](Self::reach) (beyond which nothing can be accepted any more) or to twice
     /// the radius searched so far, whichever is nearer.
-    fn feed_from_tree(
+    fn feed_from_grid(
         &mut self,
         b: &mut Build,
         disks: &[Disk],
-        tree: &RTree<IndexedPoint>,
+        grid: &PointGrid,
         guess: f64,
     ) -> Result<()> {
         let mut inner = 0.0;
         let mut outer = guess;
         loop {
-            self.collect_between(disks, tree, b.ci, inner, outer);
+            self.collect_between(grid, b.ci, inner, outer);
             let order = std::mem::take(&mut self.by_distance);
             let mut go_on = true;
             for &(d, j) in &order {
@@ -570,24 +571,14 @@ impl Partitioner {
 
     /// Fills `by_distance` with the robots at distance in `(inner, outer]` from `c`, sorted
     /// by (distance, index).
-    fn collect_between(
-        &mut self,
-        disks: &[Disk],
-        tree: &RTree<IndexedPoint>,
-        c: Point2<f64>,
-        inner: f64,
-        outer: f64,
-    ) {
+    fn collect_between(&mut self, grid: &PointGrid, c: Point2<f64>, inner: f64, outer: f64) {
         self.by_distance.clear();
         let found = &mut self.by_distance;
-        let window = AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
-        let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
-            let j = p.data;
-            let d = (disks[j].center() - c).norm();
+        grid.for_each_near(c, outer, |p, j| {
+            let d = (p - c).norm();
             if d > inner && d <= outer {
                 found.push((d, j));
             }
-            ControlFlow::Continue(())
         });
         sort_nearest_first(found);
     }
@@ -713,7 +704,7 @@ impl Partitioner {
         Ok(())
     }
 
-    /// Team-level envelope cells, gV or dgV, neighbours from an R-tree.
+    /// Team-level envelope cells, gV or dgV, neighbours from the bucket grid.
     fn envelope_cells(
         &mut self,
         region: &ConvexPolygon,
@@ -786,7 +777,9 @@ impl Partitioner {
         let tolerance = check_tolerance(region, tolerance)?;
         let n = disks.len();
         let r_max = largest_radius(disks);
-        let tree = point_tree(disks.iter().map(Disk::center));
+        // The grid is rebuilt in place (no allocation once warm) and lent to the job.
+        let mut grid = std::mem::take(&mut self.grid);
+        grid.rebuild(disks.iter().map(Disk::center));
         // The cells are built in the spare vectors (the caller's cells of the call before
         // last) and swapped in only once all are done: a failed call (a tolerance that needs
         // too many vertices) leaves the caller's cells as they were.
@@ -804,7 +797,7 @@ impl Partitioner {
         let job = Job {
             region,
             disks,
-            tree: &tree,
+            grid: &grid,
             r_max,
             guess: 1.5 * spacing + r_max,
             tolerance,
@@ -821,6 +814,7 @@ impl Partitioner {
         }
         self.spare_gv = new_gv;
         self.spare_dgv = new_dgv;
+        self.grid = grid;
         result
     }
 
