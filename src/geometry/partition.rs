@@ -36,7 +36,8 @@
 //! # Pruning
 //!
 //! Neighbours are visited in increasing distance $d$ from $c_i$ (range queries on a bucket
-//! grid rebuilt in place for a team; a sort for one robot) and the visit stops once no later robot can reach the cell
+//! grid rebuilt in place for a team, an R-tree for clustered teams; a sort for one robot)
+//! and the visit stops once no later robot can reach the cell
 //! built so far, whose farthest point is at distance $R$ from $c_i$: for gV when
 //! $(d - r_i - r_{\max})/2 > R$, for dgV when $(d + r_i)/2 > R$, for V when $d/2 > R$. These
 //! bounds are the closest approach of each curve to $c_i$, so the pruned cell equals the
@@ -68,9 +69,11 @@
 //!   fails with [`Error::InvalidParameter`] naming the tolerance (the outputs are then left
 //!   as they were).
 
+use std::ops::ControlFlow;
+
 use nalgebra::Point2;
-use rstar::RTree;
 use rstar::primitives::GeomWithData;
+use rstar::{AABB, RTree};
 
 use super::cell::{Cell, CellKind};
 use super::constraint::Constraint;
@@ -126,12 +129,26 @@ pub struct Partitioner {
 struct Job<'a> {
     region: &'a ConvexPolygon,
     disks: &'a [Disk],
-    grid: &'a PointGrid,
+    near: Neighbours<'a>,
     r_max: f64,
     guess: f64,
     tolerance: f64,
     wanted: Wanted,
 }
+
+/// Where the team search finds the robots in a window.
+#[derive(Clone, Copy)]
+enum Neighbours<'a> {
+    /// The bucket grid, allocation-free once warm.
+    Grid(&'a PointGrid),
+    /// An R-tree, for centres so clustered that the grid's buckets would be crowded.
+    Tree(&'a RTree<IndexedPoint>),
+}
+
+/// A grid bucket holding more centres than this sends the team search to an R-tree: uniform
+/// teams hold about one per bucket (ten or so at most for 10,000 robots), while a cluster
+/// far from the rest lands in one bucket and would make every query scan all of it.
+const CROWDED_BUCKET: usize = 32;
 
 /// Teams smaller than this are partitioned in turn even with the `parallel` feature: below
 /// it the fork-join costs more than it spreads.
@@ -149,7 +166,7 @@ impl Job<'_> {
     ) -> Result<()> {
         let mut build = p.start(self.region, self.disks, i, self.r_max, self.wanted, true);
         // Inputs were checked, so this cannot fail; the outputs are complete either way.
-        p.feed_from_grid(&mut build, self.disks, self.grid, self.guess)?;
+        p.feed_from(&mut build, self.disks, self.near, self.guess)?;
         if let Some(cell) = gv {
             p.emit(
                 CellKind::Guaranteed,
@@ -525,24 +542,24 @@ impl Partitioner {
         reach * (1.0 + 1e-9) + 1e-300
     }
 
-    /// Feeds robot `i`'s neighbours from the team's bucket grid, nearest first (ties by index, as
+    /// Feeds robot `i`'s neighbours from the team's grid or tree, nearest first (ties by index, as
     /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
     ///
     /// Range queries replace a nearest-neighbour walk: the robots within `guess` in order,
     /// then, while the envelopes still reach farther, the next annulus out to the current
     /// [`reach`](Self::reach) (beyond which nothing can be accepted any more) or to twice
     /// the radius searched so far, whichever is nearer.
-    fn feed_from_grid(
+    fn feed_from(
         &mut self,
         b: &mut Build,
         disks: &[Disk],
-        grid: &PointGrid,
+        near: Neighbours<'_>,
         guess: f64,
     ) -> Result<()> {
         let mut inner = 0.0;
         let mut outer = guess;
         loop {
-            self.collect_between(grid, b.ci, inner, outer);
+            self.collect_between(near, b.ci, inner, outer);
             let order = std::mem::take(&mut self.by_distance);
             let mut go_on = true;
             for &(d, j) in &order {
@@ -571,15 +588,26 @@ impl Partitioner {
 
     /// Fills `by_distance` with the robots at distance in `(inner, outer]` from `c`, sorted
     /// by (distance, index).
-    fn collect_between(&mut self, grid: &PointGrid, c: Point2<f64>, inner: f64, outer: f64) {
+    fn collect_between(&mut self, near: Neighbours<'_>, c: Point2<f64>, inner: f64, outer: f64) {
         self.by_distance.clear();
         let found = &mut self.by_distance;
-        grid.for_each_near(c, outer, |p, j| {
+        let mut keep = |p: Point2<f64>, j: usize| {
             let d = (p - c).norm();
             if d > inner && d <= outer {
                 found.push((d, j));
             }
-        });
+        };
+        match near {
+            Neighbours::Grid(grid) => grid.for_each_near(c, outer, keep),
+            Neighbours::Tree(tree) => {
+                let window =
+                    AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
+                let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
+                    keep(Point2::new(p.geom()[0], p.geom()[1]), p.data);
+                    ControlFlow::Continue(())
+                });
+            }
+        }
         sort_nearest_first(found);
     }
 
@@ -780,6 +808,12 @@ impl Partitioner {
         // The grid is rebuilt in place (no allocation once warm) and lent to the job.
         let mut grid = std::mem::take(&mut self.grid);
         grid.rebuild(disks.iter().map(Disk::center));
+        let tree = (grid.largest_bucket() > CROWDED_BUCKET)
+            .then(|| point_tree(disks.iter().map(Disk::center)));
+        let near = match &tree {
+            Some(tree) => Neighbours::Tree(tree),
+            None => Neighbours::Grid(&grid),
+        };
         // The cells are built in the spare vectors (the caller's cells of the call before
         // last) and swapped in only once all are done: a failed call (a tolerance that needs
         // too many vertices) leaves the caller's cells as they were.
@@ -797,7 +831,7 @@ impl Partitioner {
         let job = Job {
             region,
             disks,
-            grid: &grid,
+            near,
             r_max,
             guess: 1.5 * spacing + r_max,
             tolerance,
@@ -1093,6 +1127,17 @@ mod tests {
             disks.push(Disk::new(Point2::new(x, y), r).unwrap());
         }
         assert_team_matches_all_pairs(&region, &disks, 1e-3);
+        // 120 robots in one 1 × 1 corner and the far four: one grid bucket would hold the
+        // whole cluster, so the search takes the R-tree.
+        let mut cluster: Vec<Disk> = team(120, 12)
+            .into_iter()
+            .map(|d| Disk::new(d.center() * 0.1, 0.1 * d.radius()).unwrap())
+            .collect();
+        cluster.extend_from_slice(&disks[40..]);
+        let mut grid = PointGrid::default();
+        grid.rebuild(cluster.iter().map(Disk::center));
+        assert!(grid.largest_bucket() > CROWDED_BUCKET);
+        assert_team_matches_all_pairs(&region, &cluster, 1e-3);
         // Overlapping disks everywhere: dgV cells reach far, gV cells are empty.
         let small = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(3.0, 3.0)).unwrap();
         let crowded: Vec<Disk> = team(30, 5)

@@ -13,6 +13,8 @@ pub(crate) struct PointGrid {
     ny: usize,
     /// Bucket b holds `items[starts[b]..starts[b + 1]]`.
     starts: Vec<usize>,
+    /// The most centres in one bucket.
+    largest: usize,
     items: Vec<(Point2<f64>, usize)>,
 }
 
@@ -50,6 +52,7 @@ impl PointGrid {
             let b = self.bucket(&c);
             self.starts[b + 1] += 1;
         }
+        self.largest = self.starts.iter().copied().max().unwrap_or(0);
         for b in 0..buckets {
             self.starts[b + 1] += self.starts[b];
         }
@@ -65,6 +68,12 @@ impl PointGrid {
             self.starts[b] = self.starts[b - 1];
         }
         self.starts[0] = 0;
+    }
+
+    /// The most centres in one bucket: large for clustered centres, where the queries would
+    /// scan many centres each.
+    pub(crate) fn largest_bucket(&self) -> usize {
+        self.largest
     }
 
     fn cell_of(&self, v: f64, origin: f64, count: usize) -> usize {
@@ -152,5 +161,6 @@ mod tests {
         let mut count = 0;
         grid.for_each_near(Point2::new(2.0, 2.0), 0.0, |_, _| count += 1);
         assert_eq!(count, 5);
+        assert_eq!(grid.largest_bucket(), 5);
     }
 }
