@@ -2,8 +2,8 @@
 //! estimates, landmarks) and the same frames as an animated GIF.
 //!
 //! `cargo run --release --example animate [-- --scenario FILE] [--steps N] [--every K]
-//! [--lloyd] [--no-gif] [--delay MS] [--out DIR]` (defaults: the paper's scenario, the
-//! proposed method, K = 10, `out/animation`).
+//! [--lloyd] [--no-gif] [--delay MS] [--gif-width PX] [--out DIR]` (defaults: the paper's
+//! scenario, the proposed method, K = 10, a 480 px GIF, `out/animation`).
 
 mod common;
 
@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use clap::Parser;
 use common::runs::{Method, run_method_shown};
+use coverage_control::plot::AnimationOptions;
 
 /// Draws a run as SVG frames and a GIF.
 #[derive(Parser)]
@@ -34,6 +35,9 @@ struct Args {
     /// Milliseconds between GIF frames.
     #[arg(long, default_value_t = 100)]
     delay: u32,
+    /// Map width of the GIF in pixels (100–10,000); the crate page's copy uses a smaller one.
+    #[arg(long, default_value_t = AnimationOptions::default().gif_width)]
+    gif_width: u32,
     /// Output folder.
     #[arg(long, default_value = "out/animation")]
     out: PathBuf,
@@ -57,7 +61,11 @@ fn main() -> common::AnyResult<()> {
         &scenario,
         &run,
         !args.no_gif,
-        args.delay,
+        &AnimationOptions {
+            delay_ms: args.delay,
+            gif_width: args.gif_width,
+            ..AnimationOptions::default()
+        },
         &progress,
     )?;
     progress.finish_and_clear();

@@ -4,6 +4,18 @@
 //! *Coverage Control for Multi-Robot System Under Localization Uncertainty*, with the Lloyd
 //! baseline of Cortés et al. (2004) behind the same interface.
 //!
+// The animation is inlined as a `data:` URI so that it shows on docs.rs and in a local
+// `cargo doc` alike, with no URL to resolve and no proc macro or build script to compile.
+// `docs/crate-page/animation.gif.b64` is `animation.gif` beside it in base64, one line;
+// tests/crate_page.rs checks that the two agree.
+#![doc = concat!(
+    "![eight robots of the paper's scenario spreading over a Gaussian density: guaranteed ",
+    "cells filled, dual-guaranteed cells dashed, uncertainty disks around each robot]",
+    "(data:image/gif;base64,",
+    include_str!("../docs/crate-page/animation.gif.b64"),
+    ")"
+)]
+//!
 //! ## The problem
 //!
 //! Robots at positions $p_1, \dots, p_n$ in a convex region $\mathcal S$ should minimise the

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use common::runs::{Method, run_both, run_method};
 use coverage_control::control::TrackerLimits;
+use coverage_control::plot::AnimationOptions;
 use coverage_control::sim::{DensitySpec, Scenario};
 use indicatif::ProgressBar;
 use serde_json::Value;
@@ -270,7 +271,10 @@ fn animation_writes_frames_and_gif() -> TestResult {
         &scenario,
         &run,
         true,
-        100,
+        &AnimationOptions {
+            gif_width: 200,
+            ..AnimationOptions::default()
+        },
         &ProgressBar::hidden(),
     )?;
     let frames: Vec<&PathBuf> = files
@@ -284,6 +288,8 @@ fn animation_writes_frames_and_gif() -> TestResult {
     }
     let gif = std::fs::read(dir.path().join("animation.gif"))?;
     assert!(gif.starts_with(b"GIF89a") && gif.len() > 1000);
+    // The logical screen width (bytes 6–7, little-endian): the map's 200 px and the margin of 20.
+    assert_eq!(u16::from_le_bytes([gif[6], gif[7]]), 220);
     Ok(())
 }
 

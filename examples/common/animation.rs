@@ -37,14 +37,15 @@ pub fn frames(run: &MethodRun) -> Vec<Frame<'_>> {
 }
 
 /// Writes `dir/frame_NNNN.svg` for every frame of `run` and, when `gif` is set,
-/// `dir/animation.gif` with the same frames `delay_ms` apart; `progress` counts the frames
-/// written (twice as many with the GIF). Returns the files written, frames first.
+/// `dir/animation.gif` with the same frames, sized and timed by `options` (whose title is
+/// replaced by the method's name); `progress` counts the frames written (twice as many with
+/// the GIF). Returns the files written, frames first.
 pub fn write_animation(
     dir: &Path,
     scenario: &Scenario,
     run: &MethodRun,
     gif: bool,
-    delay_ms: u32,
+    options: &AnimationOptions,
     progress: &ProgressBar,
 ) -> AnyResult<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
@@ -53,8 +54,7 @@ pub fn write_animation(
     let frames = frames(run);
     let options = AnimationOptions {
         title: run.method.label().to_owned(),
-        delay_ms,
-        ..AnimationOptions::default()
+        ..options.clone()
     };
     progress.set_length((frames.len() * if gif { 2 } else { 1 }) as u64);
     let mut written = Vec::with_capacity(frames.len() + 1);
