@@ -558,3 +558,37 @@ fn a_history_with_a_bad_value_neither_writes_nor_reads() {
     assert!(e.to_string().contains("negative"), "{e}");
     assert!(History::from_json("{").is_err());
 }
+
+/// A run saved as JSON and read back draws the same figures, byte for byte, as the run itself
+/// (what `examples/replay.rs` does with a file).
+#[cfg(all(feature = "plot", feature = "scenario"))]
+#[test]
+fn a_replayed_history_draws_the_same_figures() {
+    use coverage_control::plot::{self, CostOptions, PathsOptions};
+    use coverage_control::sim::Scenario;
+    let mut s = Scenario::paper();
+    s.steps = 25;
+    s.robots.count = 4;
+    let recorded = s.run_guaranteed().unwrap();
+    let replayed = History::from_json(&recorded.to_json().unwrap()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (region, landmarks) = (s.region().unwrap(), s.landmark_positions().unwrap());
+    let mut figures = Vec::new();
+    for (name, history) in [("recorded", &recorded), ("replayed", &replayed)] {
+        let costs = dir.path().join(format!("{name}_costs.svg"));
+        plot::costs(&costs, &[("run", history)], &CostOptions::default()).unwrap();
+        let paths = dir.path().join(format!("{name}_paths.svg"));
+        plot::paths(
+            &paths,
+            history,
+            &region,
+            &landmarks,
+            &PathsOptions::default(),
+        )
+        .unwrap();
+        let read = |p: &std::path::Path| std::fs::read(p).unwrap();
+        figures.push((read(&costs), read(&paths)));
+    }
+    assert!(figures[0].0.len() > 1000 && figures[0].1.len() > 1000);
+    assert_eq!(figures[0], figures[1]);
+}
