@@ -367,3 +367,58 @@ fn the_moving_density_example_follows_its_peak() {
         );
     }
 }
+
+/// A new tracker reaches every robot that had the team-wide limits, not one added with limits
+/// of its own, in both planners.
+#[test]
+fn new_tracker_limits_reach_the_team_default_robots_only() {
+    use coverage_control::control::TrackerLimits;
+    use coverage_control::planner::RobotProfile;
+    let own = TrackerLimits {
+        max_speed: 0.3,
+        ..TrackerLimits::default()
+    };
+    let profile = RobotProfile {
+        motion: motion(),
+        sensor: Some(sensor()),
+        tracker: own,
+    };
+    let slow = 0.05;
+    let mut lloyd_p = lloyd(bump(Point2::new(8.0, 8.0)));
+    let mut guaranteed_p = guaranteed(bump(Point2::new(8.0, 8.0)));
+    for p in [&mut lloyd_p as &mut dyn Planner, &mut guaranteed_p] {
+        p.add_robot(0, Vector3::new(1.0, 1.0, 0.8), Matrix3::identity() * 1e-4)
+            .unwrap();
+        p.add_robot_with_profile(
+            1,
+            Vector3::new(2.0, 1.0, 0.8),
+            Matrix3::identity() * 1e-4,
+            &profile,
+        )
+        .unwrap();
+    }
+    let mut o = lloyd_p.options().clone();
+    o.tracker.max_speed = slow;
+    lloyd_p.set_options(o).unwrap();
+    let mut o = guaranteed_p.options().clone();
+    o.tracker.max_speed = slow;
+    guaranteed_p.set_options(o).unwrap();
+    for p in [&mut lloyd_p as &mut dyn Planner, &mut guaranteed_p] {
+        let idle = StepInput {
+            dt: DT,
+            robots: vec![
+                RobotInput::new(0, Vector2::zeros()),
+                RobotInput::new(1, Vector2::zeros()),
+            ],
+        };
+        let out = p.step(&idle).unwrap();
+        // The peak is far: both drive at their limits.
+        assert!(
+            out.commands[0].linear <= slow + 1e-12,
+            "{:?}",
+            out.commands[0]
+        );
+        assert!(out.commands[1].linear > slow, "{:?}", out.commands[1]);
+        assert!(out.commands[1].linear <= own.max_speed + 1e-12);
+    }
+}

@@ -2,7 +2,7 @@
 //! filter and descent settings applied to a running team.
 
 use super::team::Team;
-use crate::control::MomentumGains;
+use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{Density, moments_with_tolerance};
 use crate::error::{Error, Result};
 use crate::estimation::SlamOptions;
@@ -37,5 +37,16 @@ impl Team {
             m.descent.set_gains(gains)?;
         }
         Ok(())
+    }
+
+    /// Gives `tracker` to every member whose limits are `previous` (the planner's team-wide
+    /// limits until now); members added with limits of their own
+    /// ([`RobotProfile`](super::RobotProfile)) keep theirs.
+    pub(crate) fn set_team_tracker(&mut self, previous: &TrackerLimits, tracker: &UnicycleTracker) {
+        for m in &mut self.members {
+            if m.tracker.limits() == previous {
+                m.tracker = *tracker;
+            }
+        }
     }
 }

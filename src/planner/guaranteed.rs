@@ -461,7 +461,11 @@ impl<D: Density> GuaranteedCoverage<D> {
     ///
     /// How each takes effect: `confidence`, `arc_tolerance`, `moment_tolerance`,
     /// `arrival_tolerance`, `use_landmarks` and `centroid_error_weight` are read every step,
-    /// so they simply apply to the next one; `tracker` replaces the unicycle tracker;
+    /// so they simply apply to the next one, and so does `law`; `tracker` replaces the limits
+    /// of every robot that had the old team-wide ones (a robot added with a
+    /// [`RobotProfile`](super::RobotProfile) of its own keeps its limits); `body_radius` is the
+    /// body of robots added later (change a robot's own with
+    /// [`set_body_radius`](Self::set_body_radius));
     /// `gains` go to every robot's running descent, which keeps its momentum $w$ (the next
     /// step is $\beta' w - \alpha' g$); `slam` goes to every robot's running filter, which
     /// keeps its belief and map ([`EkfSlam::set_options`](crate::estimation::EkfSlam::set_options)).
@@ -474,6 +478,7 @@ impl<D: Density> GuaranteedCoverage<D> {
         options.validate()?;
         let tracker = UnicycleTracker::new(options.tracker)?;
         self.team.set_options(options.slam, options.gains)?;
+        self.team.set_team_tracker(self.tracker.limits(), &tracker);
         self.tracker = tracker;
         self.options = options;
         Ok(())

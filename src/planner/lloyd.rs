@@ -278,8 +278,9 @@ impl<D: Density> Lloyd<D> {
 
     /// New settings from the next step on, all or nothing: `gain` goes to every robot's
     /// descent, `slam` to every robot's running filter (belief and map kept), `tracker`
-    /// replaces the tracker, and the tolerances and `use_landmarks` are read every step.
-    /// Robots added later start with the new settings.
+    /// replaces the limits of every robot that had the old team-wide ones (a robot added with
+    /// a [`RobotProfile`](super::RobotProfile) of its own keeps its limits), and the
+    /// tolerances and `use_landmarks` are read every step. Robots added later start with the new settings.
     ///
     /// # Errors
     /// As [`new`](Self::new), and [`Error::InvalidParameter`](crate::Error::InvalidParameter)
@@ -291,6 +292,7 @@ impl<D: Density> Lloyd<D> {
             ..self.gains()
         };
         self.team.set_options(options.slam, gains)?;
+        self.team.set_team_tracker(self.tracker.limits(), &tracker);
         self.tracker = tracker;
         self.options = options;
         Ok(())
