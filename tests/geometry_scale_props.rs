@@ -359,12 +359,16 @@ proptest! {
                 }
             }
         }
-        // The per-robot functions agree with the team.
+        // The per-robot functions agree with the team, within a relative 1e-9 plus the
+        // coordinates' own rounding (far from the origin a vertex is known to an ulp only).
+        let (lo, hi) = region.bounding_box();
+        let mag = lo.coords.amax().max(hi.coords.amax());
+        let area_tol = 1e-9 * region.area() + 10.0 * f64::EPSILON * mag * region.diameter();
         for i in [0, disks.len() - 1] {
             let g = guaranteed_cell(i, &region, &disks, tol).expect("as the team");
             let d = dual_guaranteed_cell(i, &region, &disks, tol).expect("as the team");
-            prop_assert!((g.area() - gv[i].area()).abs() <= 1e-9 * region.area());
-            prop_assert!((d.area() - dgv[i].area()).abs() <= 1e-9 * region.area());
+            prop_assert!((g.area() - gv[i].area()).abs() <= area_tol, "gV {} vs {}", g.area(), gv[i].area());
+            prop_assert!((d.area() - dgv[i].area()).abs() <= area_tol, "dgV {} vs {}", d.area(), dgv[i].area());
         }
     }
 }
