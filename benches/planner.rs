@@ -18,6 +18,7 @@ use std::hint::black_box;
 
 use coverage_control::planner::{
     Agent, AgentInput, AgentOptions, DiskMessage, Localization, LocalizationInput, Planner,
+    StepOutput,
 };
 use coverage_control::sim::{DensitySpec, Scenario};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -62,10 +63,22 @@ fn bench(c: &mut Criterion) {
             &input,
             |b, input| b.iter(|| black_box(ours.step(input).expect("step"))),
         );
+        // The same step into one output reused from step to step (no allocation once warm).
+        let mut out = StepOutput::default();
+        group.bench_with_input(
+            BenchmarkId::new("guaranteed_into", robots),
+            &input,
+            |b, input| b.iter(|| ours.step_into(input, black_box(&mut out)).expect("step")),
+        );
         let (mut lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
         group.bench_with_input(BenchmarkId::new("lloyd", robots), &input, |b, input| {
             b.iter(|| black_box(lloyd.step(input).expect("step")))
         });
+        group.bench_with_input(
+            BenchmarkId::new("lloyd_into", robots),
+            &input,
+            |b, input| b.iter(|| lloyd.step_into(input, black_box(&mut out)).expect("step")),
+        );
     }
     group.finish();
 }

@@ -1,19 +1,14 @@
 //! Heap allocations in the planners' steady state, counted by a global allocator that this
-//! test binary (its own process, one test) installs.
+//! test binary (its own process, one test at a time) installs.
 //!
-//! Not zero, and why. A step returns a fresh [`StepOutput`] that owns its reports, so it
-//! must allocate what the caller receives: the `commands` and `reports` vectors and, per
-//! robot, the vertices of the reported cells (Lloyd's Voronoi cell, or the gV and dgV cells).
-//! Each filter's update returns its
-//! [`UpdateReport`](coverage_control::estimation::UpdateReport), one vector per robot that
-//! observed something. Beyond those, measured on the paper's scenario: the team's per-step
-//! vectors (`planner/team.rs`: about one per robot), the law's shares and the covariances
-//! (one vector each) and `delaunator`'s triangulation for the team Voronoi (a dozen
-//! vectors). A breakdown by call site showed
-//! no allocation in the partition's cells, envelopes and search buffers, the moments or
-//! the bound once warm.
-//! The test pins those counts with an upper bound linear in the team's size, so that a
-//! new allocation in the hot path fails it.
+//! [`Planner::step_into`] refills the caller's output and the planner's own buffers (the
+//! team's per-step vectors, the filters' update reports and snapshots, the partition's
+//! cells and search buffers, the law's shares): once warm, a step of `GuaranteedCoverage`
+//! allocates nothing, and one of `Lloyd` only what `delaunator` allocates inside its
+//! triangulation (a dozen vectors per call, whatever the team's size). [`Planner::step`]
+//! allocates, beyond that, the output it returns: its two vectors and each reported cell's
+//! vertices. With `parallel`, rayon's workers take their own partition workspaces and
+//! collect into fresh vectors, so the bound there is linear in the team's size.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -78,25 +73,17 @@ fn output_allocations(out: &StepOutput) -> usize {
         .sum::<usize>()
 }
 
-/// The filters' update reports: one per robot whose input has observations.
-fn filter_reports(input: &StepInput) -> usize {
-    input
-        .robots
-        .iter()
-        .filter(|r| !r.observations.is_empty())
-        .count()
-}
-
-/// Steps `planner` a few times to fill its buffers, then counts the allocations of further
-/// steps beyond their output and the filters' reports; all steady steps must agree.
+/// Steps `planner` until its buffers have grown to their steady size (the filters'
+/// innovation windows fill over a few dozen steps), then counts the allocations of further
+/// steps beyond their output: the most of three.
 fn internal_allocations<P: Planner>(name: &str, mut planner: P, input: &StepInput) -> usize {
-    for _ in 0..3 {
+    for _ in 0..40 {
         planner.step(input).expect("step");
     }
     let counts: Vec<usize> = (0..3)
         .map(|_| {
             let (out, count) = allocations(|| planner.step(input).expect("step"));
-            let known = output_allocations(&out) + filter_reports(input);
+            let known = output_allocations(&out);
             assert!(
                 count >= known,
                 "{name}: {count} allocations, fewer than {known}"
@@ -120,9 +107,57 @@ fn scenario(robots: usize) -> Scenario {
     s
 }
 
-/// The allocations beyond output and filter reports stay within a small linear bound.
+/// Steps `planner` into one reused output until every buffer has grown to its steady size
+/// (the filters' innovation windows fill over a few dozen steps), then counts the
+/// allocations of further steps into it: the most of three.
+fn step_into_allocations<P: Planner>(mut planner: P, input: &StepInput) -> usize {
+    let mut out = StepOutput::default();
+    for _ in 0..40 {
+        planner.step_into(input, &mut out).expect("step");
+    }
+    (0..3)
+        .map(|_| allocations(|| planner.step_into(input, &mut out).expect("step")).1)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Stepping into a reused output allocates nothing once warm, but for `delaunator`'s
+/// triangulation behind Lloyd's team Voronoi (its own vectors, a fixed number per call
+/// whatever the team's size), and with `parallel`, whose fork-join collects into fresh vectors.
 #[test]
-fn planners_allocate_little_beyond_their_output() {
+fn steady_step_into_allocates_nothing_but_the_triangulation() {
+    let mut lloyd_counts = Vec::new();
+    for robots in [8, 32] {
+        let s = scenario(robots);
+        let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
+        let lloyd = step_into_allocations(lloyd, &input);
+        let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
+        let ours = step_into_allocations(ours, &input);
+        eprintln!("{robots} robots, step_into: {lloyd} (Lloyd), {ours} (GuaranteedCoverage)");
+        if !cfg!(feature = "parallel") {
+            // Measured: 11 for both team sizes.
+            assert!(
+                lloyd <= DELAUNATOR_ALLOCATIONS,
+                "Lloyd, {robots} robots: {lloyd}"
+            );
+            assert_eq!(ours, 0, "GuaranteedCoverage, {robots} robots");
+        }
+        lloyd_counts.push(lloyd);
+    }
+    // A dozen whatever the team's size (11 and 12 measured): not one per robot.
+    assert!(
+        lloyd_counts[1] < lloyd_counts[0] + 8,
+        "Lloyd: {lloyd_counts:?}"
+    );
+}
+
+/// What one `delaunator::triangulate` call allocates (its hull, triangle and half-edge
+/// vectors, and the growth of those it does not size up front), with room for a version change.
+const DELAUNATOR_ALLOCATIONS: usize = 16;
+
+/// [`Planner::step`] allocates its output and, beyond it, what `step_into` does.
+#[test]
+fn step_allocates_its_output_and_little_else() {
     for robots in [8, 32] {
         let s = scenario(robots);
         let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
@@ -130,13 +165,20 @@ fn planners_allocate_little_beyond_their_output() {
         let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
         let ours = internal_allocations("GuaranteedCoverage", ours, &input);
         eprintln!("{robots} robots: {lloyd} (Lloyd), {ours} (GuaranteedCoverage)");
-        // Measured: 34–37 and 28 for 8 robots, 69–96 and 87 for 32.
-        assert!(lloyd <= 3 * robots + 20, "Lloyd, {robots} robots: {lloyd}");
-        // With `parallel`, rayon's threads take their own partition workspaces: 43 and 120.
-        let per_robot = if cfg!(feature = "parallel") { 4 } else { 3 };
-        assert!(
-            ours <= per_robot * robots + 20,
-            "GuaranteedCoverage, {robots} robots: {ours}"
-        );
+        if cfg!(feature = "parallel") {
+            // rayon's threads take their own partition workspaces and collect into fresh
+            // vectors.
+            assert!(lloyd <= 4 * robots + 20, "Lloyd, {robots} robots: {lloyd}");
+            assert!(
+                ours <= 4 * robots + 20,
+                "GuaranteedCoverage, {robots} robots: {ours}"
+            );
+        } else {
+            assert!(
+                lloyd <= DELAUNATOR_ALLOCATIONS,
+                "Lloyd, {robots} robots: {lloyd}"
+            );
+            assert_eq!(ours, 0, "GuaranteedCoverage, {robots} robots");
+        }
     }
 }

@@ -359,3 +359,67 @@ fn a_step_that_fails_on_the_density_changes_nothing() {
         assert_eq!(flaky.step(&input).unwrap(), twin.step(&input).unwrap());
     }
 }
+
+/// Runs the scenario's world with two copies of a planner, one through `step`, the other
+/// through `step_into` into one reused output, with a robot leaving, one joining and a bad
+/// input on the way; every output must agree bit for bit, and the failed call must leave the
+/// reused output as it was.
+fn step_into_matches_step<P: Planner>(s: &Scenario, make: impl Fn() -> P) {
+    let (mut plain, mut reusing) = (make(), make());
+    let mut world = s.world().unwrap();
+    let mut out = coverage_control::planner::StepOutput::default();
+    let mut odometry = vec![Vector2::zeros(); s.robots.count];
+    for k in 0..30 {
+        if k == 10 {
+            for p in [&mut plain as &mut dyn Planner, &mut reusing] {
+                p.remove_robot(7).unwrap();
+            }
+        }
+        if k == 20 {
+            for p in [&mut plain as &mut dyn Planner, &mut reusing] {
+                let pose = Vector3::new(9.0, 1.0, 0.0);
+                p.add_robot(42, pose, Matrix3::identity() * 1e-3).unwrap();
+            }
+        }
+        let robots: Vec<RobotInput> = plain
+            .robot_ids()
+            .into_iter()
+            .zip(world.sense())
+            .zip(&odometry)
+            .map(|((id, observations), u)| RobotInput {
+                observations,
+                ..RobotInput::new(id, *u)
+            })
+            .collect();
+        let input = StepInput { dt: s.dt, robots };
+        if k == 15 {
+            let before = out.clone();
+            let bad = StepInput {
+                dt: -1.0,
+                ..input.clone()
+            };
+            assert!(plain.step(&bad).is_err());
+            assert!(reusing.step_into(&bad, &mut out).is_err());
+            assert_eq!(out, before);
+        }
+        let expected = plain.step(&input).unwrap();
+        reusing.step_into(&input, &mut out).unwrap();
+        assert_eq!(out, expected, "step {k}");
+        // The world moves while the team is the world's; after that the robots idle in it.
+        odometry = if k < 9 {
+            world.advance(&expected.commands, s.dt).unwrap()
+        } else {
+            vec![Vector2::zeros(); plain.robot_ids().len() + 1]
+        };
+    }
+}
+
+#[test]
+fn step_into_a_reused_output_gives_the_bits_of_step() {
+    let s = short_paper(30);
+    step_into_matches_step(&s, || s.lloyd_planner().unwrap());
+    step_into_matches_step(&s, || s.guaranteed_planner().unwrap());
+    let mut safe = s.clone();
+    safe.planner.law = coverage_control::planner::CoverageLaw::SafePower;
+    step_into_matches_step(&safe, || safe.guaranteed_planner().unwrap());
+}

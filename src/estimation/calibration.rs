@@ -42,7 +42,7 @@ use crate::error::{Error, Result};
 /// assert!((m.disk_scale() - 4.0).abs() < 1e-9);
 /// # Ok::<(), coverage_control::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct InnovationMonitor {
     window: usize,
     pair_window: usize,
@@ -55,6 +55,44 @@ pub struct InnovationMonitor {
     pair_sums: (f64, f64),
     last: HashMap<usize, (f64, Vector2<f64>)>,
     count: u64,
+}
+
+impl Clone for InnovationMonitor {
+    fn clone(&self) -> Self {
+        let mut copy = Self {
+            nis: VecDeque::new(),
+            pairs: VecDeque::new(),
+            last: HashMap::new(),
+            ..*self
+        };
+        copy.clone_from(self);
+        copy
+    }
+
+    /// Field by field, so that a filter's per-step snapshot reuses its windows' storage.
+    fn clone_from(&mut self, source: &Self) {
+        let Self {
+            window,
+            pair_window,
+            max_pair_gap,
+            min_pairs,
+            max_correlation,
+            nis,
+            nis_sum,
+            pairs,
+            pair_sums,
+            last,
+            count,
+        } = source;
+        (self.window, self.pair_window, self.max_pair_gap) = (*window, *pair_window, *max_pair_gap);
+        (self.min_pairs, self.max_correlation) = (*min_pairs, *max_correlation);
+        self.nis.clone_from(nis);
+        self.nis_sum = *nis_sum;
+        self.pairs.clone_from(pairs);
+        self.pair_sums = *pair_sums;
+        self.last.clone_from(last);
+        self.count = *count;
+    }
 }
 
 impl Default for InnovationMonitor {

@@ -305,7 +305,8 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             }
             _ => None,
         };
-        let mut report = self.update_with(observations, extra.as_ref());
+        let mut report = UpdateReport::default();
+        self.update_with(observations, extra.as_ref(), &mut report);
         report.advance = Some(advance);
         Ok(report)
     }
@@ -556,24 +557,57 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
     /// [`UpdateReport`] instead (the `Result` leaves room for filters that can fail as a
     /// whole).
     pub fn update(&mut self, observations: &[Observation]) -> Result<UpdateReport> {
-        Ok(self.update_with(observations, None))
+        let mut report = UpdateReport::default();
+        self.update_into(observations, &mut report)?;
+        Ok(report)
     }
 
-    /// [`update`](Self::update) with an extra pose covariance added into every innovation.
+    /// [`update`](Self::update) written into `report` (cleared first; its storage reused), for
+    /// a caller that updates every step and wants no allocation once the report has grown to
+    /// the batch size. Same belief, same associations as [`update`](Self::update).
+    ///
+    /// ```
+    /// use coverage_control::estimation::{EkfSlam, Observation, RangeBearing, SlamOptions, Unicycle, UpdateReport};
+    /// use nalgebra::{Matrix2, Matrix3, Vector3};
+    ///
+    /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+    /// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 5.0, std::f64::consts::TAU)?;
+    /// let mut slam = EkfSlam::new(Vector3::zeros(), Matrix3::identity() * 1e-4, motion, sensor, SlamOptions::default())?;
+    /// let mut report = UpdateReport::default();
+    /// let seen = [Observation::new(1.0, 0.0, 3)];
+    /// slam.update_into(&seen, &mut report)?;
+    /// assert_eq!(report.created(), vec![0]);
+    /// slam.update_into(&seen, &mut report)?; // the same storage, refilled
+    /// assert_eq!(report.fused(), vec![0]);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`update`](Self::update) (none at present); on an error `report` is left empty.
+    pub fn update_into(
+        &mut self,
+        observations: &[Observation],
+        report: &mut UpdateReport,
+    ) -> Result<()> {
+        self.update_with(observations, None, report);
+        Ok(())
+    }
+
+    /// [`update`](Self::update) with an extra pose covariance added into every innovation,
+    /// into `report`.
     fn update_with(
         &mut self,
         observations: &[Observation],
         extra: Option<&Matrix3<f64>>,
-    ) -> UpdateReport {
-        let mut report = UpdateReport {
-            associations: Vec::with_capacity(observations.len()),
-            advance: None,
-        };
+        report: &mut UpdateReport,
+    ) {
+        report.associations.clear();
+        report.associations.reserve(observations.len());
+        report.advance = None;
         for (index, obs) in observations.iter().enumerate() {
             let a = self.process(index, obs, extra);
             report.associations.push(a);
         }
-        report
     }
 
     fn process(

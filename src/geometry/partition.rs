@@ -122,6 +122,8 @@ pub struct Partitioner {
     /// on success (so a failed call leaves the caller's cells as they were).
     spare_gv: Vec<Cell>,
     spare_dgv: Vec<Cell>,
+    /// The centres sorted by the team check, kept so that the check allocates nothing.
+    check_sorted: Vec<(Point2<f64>, usize)>,
 }
 
 /// One team partition's shared, read-only inputs, so each robot's cells can be built by any
@@ -285,9 +287,10 @@ pub const MAX_CELL_VERTICES: usize = 1 << 20;
 fn check_team(
     region: &ConvexPolygon,
     centers: impl ExactSizeIterator<Item = Point2<f64>> + Clone,
+    sorted: &mut Vec<(Point2<f64>, usize)>,
 ) -> Result<()> {
     check_placed(region, centers.clone())?;
-    check_distinct(region, centers)
+    check_distinct_in(region, centers, sorted)
 }
 
 /// The first part of [`check_team`]: non-empty, finite, in the region.
@@ -320,8 +323,18 @@ pub(crate) fn check_distinct(
     region: &ConvexPolygon,
     centers: impl Iterator<Item = Point2<f64>>,
 ) -> Result<()> {
+    check_distinct_in(region, centers, &mut Vec::new())
+}
+
+/// [`check_distinct`] sorting in `sorted` (its storage reused).
+fn check_distinct_in(
+    region: &ConvexPolygon,
+    centers: impl Iterator<Item = Point2<f64>>,
+    sorted: &mut Vec<(Point2<f64>, usize)>,
+) -> Result<()> {
     let eps = coincident_eps(region);
-    let mut sorted: Vec<(Point2<f64>, usize)> = centers.zip(0..).collect();
+    sorted.clear();
+    sorted.extend(centers.zip(0..));
     sorted.sort_unstable_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)));
     let mut found: Option<(usize, usize, Point2<f64>)> = None;
     for k in 0..sorted.len() {
@@ -801,7 +814,11 @@ impl Partitioner {
         gv: &mut Vec<Cell>,
         dgv: &mut Vec<Cell>,
     ) -> Result<()> {
-        check_team(region, disks.iter().map(Disk::center))?;
+        check_team(
+            region,
+            disks.iter().map(Disk::center),
+            &mut self.check_sorted,
+        )?;
         let tolerance = check_tolerance(region, tolerance)?;
         let n = disks.len();
         let r_max = largest_radius(disks);
@@ -863,7 +880,11 @@ impl Partitioner {
         kind: CellKind,
     ) -> Result<Cell> {
         check_index(i, disks.len())?;
-        check_team(region, disks.iter().map(Disk::center))?;
+        check_team(
+            region,
+            disks.iter().map(Disk::center),
+            &mut self.check_sorted,
+        )?;
         let tolerance = check_tolerance(region, tolerance)?;
         self.sort_by_distance(disks.iter().map(Disk::center), disks[i].center(), i);
         let order = std::mem::take(&mut self.by_distance);
@@ -896,7 +917,7 @@ impl Partitioner {
         sites: &[Point2<f64>],
     ) -> Result<Cell> {
         check_index(i, sites.len())?;
-        check_team(region, sites.iter().copied())?;
+        check_team(region, sites.iter().copied(), &mut self.check_sorted)?;
         self.sort_by_distance(sites.iter().copied(), sites[i], i);
         let nearest = self.by_distance.iter().map(|&(d, j)| (j, d * d));
         let mut vertices = Vec::new();

@@ -3,9 +3,9 @@
 use nalgebra::{Matrix3, Point2, Vector3};
 
 use super::coverage_law::CoverageLaw;
-use super::law::{Share, Shared, law_gradient, shares, steer};
+use super::law::{Share, Shared, law_gradient, shares_into, steer};
 use super::profile::RobotProfile;
-use super::step::{RobotId, RobotReport, StepInput, StepOutput};
+use super::step::{RobotId, RobotReport, StepInput, StepOutput, placeholder_cell};
 use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
@@ -171,10 +171,29 @@ pub struct GuaranteedCoverage<D> {
     tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
+    /// The step's buffers, refilled every step (see [`Planner::step_into`]).
+    buffers: Buffers,
+    /// The output [`Planner::step`] builds in before copying it out.
+    kept_output: StepOutput,
+}
+
+/// What [`GuaranteedCoverage`] refills every step instead of allocating it.
+#[derive(Debug, Default)]
+struct Buffers {
+    prepared: Prepared,
     gv: Vec<Cell>,
     dgv: Vec<Cell>,
-    /// The power cells of the last step (under [`CoverageLaw::SafePower`]), reused.
+    covariances: Vec<nalgebra::Matrix2<f64>>,
+    body_radii: Vec<f64>,
+    sites: Vec<Point2<f64>>,
+    weights: Vec<f64>,
+    /// The power cells (under [`CoverageLaw::SafePower`]).
     power: Vec<Cell>,
+    /// The team's Voronoi cells, in the steps that need them.
+    voronoi: Vec<Cell>,
+    shares: Vec<Share>,
+    /// The output being built; swapped with the caller's once the step has succeeded.
+    output: StepOutput,
 }
 
 impl<D: Density> GuaranteedCoverage<D> {
@@ -200,9 +219,8 @@ impl<D: Density> GuaranteedCoverage<D> {
             tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
-            gv: Vec::new(),
-            dgv: Vec::new(),
-            power: Vec::new(),
+            buffers: Buffers::default(),
+            kept_output: StepOutput::default(),
         })
     }
 
@@ -292,114 +310,115 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
     }
 
     fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
-        let Prepared {
-            estimates,
-            disks,
-            moved,
-        } = self.team.prepare(
-            &self.region,
-            input,
-            self.options.use_landmarks,
-            Some(self.options.confidence),
-        )?;
-        let (mut gv, mut dgv) = (std::mem::take(&mut self.gv), std::mem::take(&mut self.dgv));
-        let partitioned = self.partitioner.guaranteed_and_dual_cells_into(
-            &self.region,
-            &disks,
-            self.options.arc_tolerance,
-            &mut gv,
-            &mut dgv,
-        );
-        let result =
-            partitioned.and_then(|()| self.plan(input, &estimates, &disks, &moved, &gv, &dgv));
-        self.gv = gv;
-        self.dgv = dgv;
-        if result.is_err() {
-            // All or nothing: a failure after the filters ran (a density that returns NaN)
-            // puts every filter and momentum back.
-            self.team.rollback();
+        // Built in an output the planner keeps and handed out as a copy: the copy allocates
+        // each vector once at its size, and the buffers behind it stay warm.
+        let mut kept = std::mem::take(&mut self.kept_output);
+        let result = self.step_into(input, &mut kept).map(|()| kept.clone());
+        self.kept_output = kept;
+        result
+    }
+
+    fn step_into(&mut self, input: &StepInput, out: &mut StepOutput) -> Result<()> {
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let result = self
+            .team
+            .prepare(
+                &self.region,
+                input,
+                self.options.use_landmarks,
+                Some(self.options.confidence),
+                &mut buffers.prepared,
+            )
+            .and_then(|()| {
+                let b = &mut buffers;
+                let planned = self
+                    .partitioner
+                    .guaranteed_and_dual_cells_into(
+                        &self.region,
+                        &b.prepared.disks,
+                        self.options.arc_tolerance,
+                        &mut b.gv,
+                        &mut b.dgv,
+                    )
+                    .and_then(|()| self.plan(input, b));
+                if planned.is_err() {
+                    // All or nothing: a failure after the filters ran (a density that
+                    // returns NaN) puts every filter and momentum back.
+                    self.team.rollback();
+                }
+                planned
+            });
+        if result.is_ok() {
+            std::mem::swap(out, &mut buffers.output);
         }
+        self.buffers = buffers;
         result
     }
 }
 
 impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
-    /// Steps 4 and 5 for every robot, once the cells are known.
-    fn plan(
-        &mut self,
-        input: &StepInput,
-        estimates: &[super::team::Estimate],
-        disks: &[Disk],
-        moved: &[bool],
-        gv: &[Cell],
-        dgv: &[Cell],
-    ) -> Result<StepOutput> {
-        let covariances: Vec<_> = estimates
-            .iter()
-            .map(|e| self.team.members[e.member].slam.position_covariance())
-            .collect();
-        let body_radii: Vec<f64> = estimates
-            .iter()
-            .map(|e| self.team.members[e.member].body_radius)
-            .collect();
+    /// Steps 4 and 5 for every robot into `b.output`, once the cells are in `b`.
+    fn plan(&mut self, input: &StepInput, b: &mut Buffers) -> Result<()> {
+        let Prepared {
+            estimates,
+            disks,
+            moved,
+        } = &b.prepared;
+        let members = &self.team.members;
+        b.covariances.clear();
+        b.covariances.extend(
+            estimates
+                .iter()
+                .map(|e| members[e.member].slam.position_covariance()),
+        );
+        b.body_radii.clear();
+        b.body_radii
+            .extend(estimates.iter().map(|e| members[e.member].body_radius));
         let safe_power = self.options.law == CoverageLaw::SafePower;
-        let mut power = std::mem::take(&mut self.power);
+        b.sites.clear();
+        b.sites.extend(disks.iter().map(Disk::center));
         if safe_power {
-            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-            let weights: Vec<f64> = covariances.iter().map(|c| -c.trace()).collect();
-            if let Err(e) = power_cells_into(&self.region, &sites, &weights, &mut power) {
-                self.power = power;
-                return Err(e);
-            }
+            b.weights.clear();
+            b.weights.extend(b.covariances.iter().map(|c| -c.trace()));
+            power_cells_into(&self.region, &b.sites, &b.weights, &mut b.power)?;
         }
         // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty
         // (the paper's law). SafePower keeps steps in the Voronoi cells of the means where gV
         // is too thin: computed as power cells of equal weights, the route an on-board agent
         // takes for its own cell, so that both give the same bits.
         let voronoi = if safe_power {
-            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-            let mut cells = Vec::new();
-            if let Err(e) =
-                power_cells_into(&self.region, &sites, &vec![0.0; sites.len()], &mut cells)
-            {
-                self.power = power;
-                return Err(e);
-            }
-            Some(cells)
-        } else if gv.iter().any(Cell::is_empty) {
-            let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-            match self.partitioner.voronoi_cells(&self.region, &sites) {
-                Ok(cells) => Some(cells),
-                Err(e) => {
-                    self.power = power;
-                    return Err(e);
-                }
-            }
+            b.weights.clear();
+            b.weights.resize(b.sites.len(), 0.0);
+            power_cells_into(&self.region, &b.sites, &b.weights, &mut b.voronoi)?;
+            true
+        } else if b.gv.iter().any(Cell::is_empty) {
+            self.partitioner
+                .voronoi_cells_into(&self.region, &b.sites, &mut b.voronoi)?;
+            true
         } else {
-            None
+            false
         };
         let shared = Shared {
             region: &self.region,
             density: &self.density,
             options: &self.options,
             disks,
-            voronoi: voronoi.as_deref(),
-            power: safe_power.then_some(power.as_slice()),
+            voronoi: voronoi.then_some(b.voronoi.as_slice()),
+            power: safe_power.then_some(b.power.as_slice()),
         };
-        let shares = shares(
+        shares_into(
             &shared,
             &mut self.partitioner,
-            gv,
-            dgv,
-            &covariances,
-            &body_radii,
-        );
-        self.power = power;
-        let shares = shares?;
-        let mut out = StepOutput::default();
-        for (i, (e, share)) in estimates.iter().zip(shares).enumerate() {
+            (&b.gv, &b.dgv),
+            &b.covariances,
+            &b.body_radii,
+            &mut b.shares,
+        )?;
+        let out = &mut b.output;
+        out.begin(estimates.len());
+        for (i, (e, share)) in estimates.iter().zip(&b.shares).enumerate() {
             let member = &mut self.team.members[e.member];
-            let gradient = law_gradient(&member.descent, disks[i].center(), &share);
+            let gradient = law_gradient(&member.descent, disks[i].center(), share);
             let Share {
                 bound,
                 expected,
@@ -407,7 +426,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 target,
                 step_limit,
                 ..
-            } = share;
+            } = *share;
             let command = steer(
                 member.id,
                 &mut member.descent,
@@ -421,14 +440,14 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             out.expected_cost += expected;
             member.last_command = command.control();
             out.commands.push(command);
-            out.reports.push(RobotReport {
+            let report = RobotReport {
                 id: member.id,
                 pose: member.slam.pose(),
                 pose_covariance: member.slam.pose_covariance(),
                 disk: disks[i],
                 projected: moved[i],
-                cell: gv[i].clone(),
-                outer_cell: Some(dgv[i].clone()),
+                cell: placeholder_cell(),
+                outer_cell: None,
                 centroid,
                 target,
                 centroid_error_bound: bound,
@@ -436,9 +455,10 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 fused: e.fused,
                 gated_out: e.gated_out,
                 missing: e.missing,
-            });
+            };
+            out.place_report(i, report, &mut b.gv[i], Some(&mut b.dgv[i]));
         }
-        Ok(out)
+        Ok(())
     }
 }
 

@@ -43,6 +43,7 @@ struct Aim {
 }
 
 /// One robot's coverage quantities for a step (everything but the momentum update).
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Share {
     pub bound: f64,
     pub expected: f64,
@@ -236,37 +237,39 @@ impl<D: Density> Shared<'_, D> {
     }
 }
 
-/// Every robot's [`Share`], in robot order: on rayon's threads with the `parallel` feature
-/// (each worker with its own partitioner scratch; in turn on a one-thread pool), else in turn
-/// with the planner's own scratch. Each share is a pure function of the step's cells and
-/// disks, so both give the same bits.
-pub(crate) fn shares<D: Density + MaybeSync>(
+/// Every robot's [`Share`], in robot order, into `out` (cleared first): on rayon's threads
+/// with the `parallel` feature (each worker with its own partitioner scratch; in turn on a
+/// one-thread pool), else in turn with the planner's own scratch. Each share is a pure
+/// function of the step's cells and disks, so both give the same bits.
+pub(crate) fn shares_into<D: Density + MaybeSync>(
     shared: &Shared<'_, D>,
     partitioner: &mut Partitioner,
-    gv: &[Cell],
-    dgv: &[Cell],
+    (gv, dgv): (&[Cell], &[Cell]),
     covariances: &[nalgebra::Matrix2<f64>],
     body_radii: &[f64],
-) -> Result<Vec<Share>> {
+    out: &mut Vec<Share>,
+) -> Result<()> {
     let one = |p: &mut Partitioner, i: usize| {
         shared.share(p, i, &gv[i], &dgv[i], &covariances[i], body_radii[i])
     };
+    out.clear();
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
         // A one-thread pool gains nothing from the fork-join machinery.
-        if rayon::current_num_threads() == 1 {
-            return (0..gv.len()).map(|i| one(partitioner, i)).collect();
+        if rayon::current_num_threads() > 1 {
+            let all: Vec<Share> = (0..gv.len())
+                .into_par_iter()
+                .map_init(Partitioner::new, one)
+                .collect::<Result<_>>()?;
+            out.extend(all);
+            return Ok(());
         }
-        (0..gv.len())
-            .into_par_iter()
-            .map_init(Partitioner::new, one)
-            .collect()
     }
-    #[cfg(not(feature = "parallel"))]
-    {
-        (0..gv.len()).map(|i| one(partitioner, i)).collect()
+    for i in 0..gv.len() {
+        out.push(one(partitioner, i)?);
     }
+    Ok(())
 }
 
 /// The gradient robot `i` descends this step: its position (or, with Nesterov momentum, the

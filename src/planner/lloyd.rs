@@ -5,13 +5,13 @@ use nalgebra::{Matrix3, Point2, Vector3};
 use super::Planner;
 use super::law::steer;
 use super::profile::RobotProfile;
-use super::step::{RobotId, RobotReport, StepInput, StepOutput};
+use super::step::{RobotId, RobotReport, StepInput, StepOutput, placeholder_cell};
 use super::team::{Prepared, Team};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
 use crate::coverage::{DEFAULT_REL_TOL, Density, moments_with_tolerance};
 use crate::error::{Result, ensure_non_negative, ensure_positive};
 use crate::estimation::{RangeBearing, SlamOptions, Unicycle};
-use crate::geometry::{ConvexPolygon, Disk, Partitioner};
+use crate::geometry::{Cell, ConvexPolygon, Disk, Partitioner};
 
 /// Settings of [`Lloyd`].
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +99,20 @@ pub struct Lloyd<D> {
     tracker: UnicycleTracker,
     team: Team,
     partitioner: Partitioner,
+    /// The step's buffers, refilled every step (see [`Planner::step_into`]).
+    buffers: Buffers,
+    /// The output [`Planner::step`] builds in before copying it out.
+    kept_output: StepOutput,
+}
+
+/// What [`Lloyd`] refills every step instead of allocating it.
+#[derive(Debug, Default)]
+struct Buffers {
+    prepared: Prepared,
+    sites: Vec<Point2<f64>>,
+    cells: Vec<Cell>,
+    /// The output being built; swapped with the caller's once the step has succeeded.
+    output: StepOutput,
 }
 
 impl<D: Density> Lloyd<D> {
@@ -121,6 +135,8 @@ impl<D: Density> Lloyd<D> {
             tracker,
             team: Team::default(),
             partitioner: Partitioner::new(),
+            buffers: Buffers::default(),
+            kept_output: StepOutput::default(),
         })
     }
 
@@ -193,36 +209,63 @@ impl<D: Density> Planner for Lloyd<D> {
     }
 
     fn step(&mut self, input: &StepInput) -> Result<StepOutput> {
-        let Prepared {
-            estimates,
-            disks,
-            moved,
-        } = self
+        // Built in an output the planner keeps and handed out as a copy: the copy allocates
+        // each vector once at its size, and the buffers behind it stay warm.
+        let mut kept = std::mem::take(&mut self.kept_output);
+        let result = self.step_into(input, &mut kept).map(|()| kept.clone());
+        self.kept_output = kept;
+        result
+    }
+
+    fn step_into(&mut self, input: &StepInput, out: &mut StepOutput) -> Result<()> {
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let result = self
             .team
-            .prepare(&self.region, input, self.options.use_landmarks, None)?;
-        let result = self.plan(input, &estimates, &disks, &moved);
-        if result.is_err() {
-            // All or nothing: a failure after the filters ran puts them back.
-            self.team.rollback();
+            .prepare(
+                &self.region,
+                input,
+                self.options.use_landmarks,
+                None,
+                &mut buffers.prepared,
+            )
+            .and_then(|()| {
+                let planned = self.plan(input, &mut buffers);
+                if planned.is_err() {
+                    // All or nothing: a failure after the filters ran puts them back.
+                    self.team.rollback();
+                }
+                planned
+            });
+        if result.is_ok() {
+            std::mem::swap(out, &mut buffers.output);
         }
+        self.buffers = buffers;
         result
     }
 }
 
 impl<D: Density> Lloyd<D> {
-    /// Cells, moments and commands, once the filters have run.
-    fn plan(
-        &mut self,
-        input: &StepInput,
-        estimates: &[super::team::Estimate],
-        disks: &[Disk],
-        moved: &[bool],
-    ) -> Result<StepOutput> {
-        let sites: Vec<Point2<f64>> = disks.iter().map(Disk::center).collect();
-        let cells = self.partitioner.voronoi_cells(&self.region, &sites)?;
-        let mut out = StepOutput::default();
-        for (i, (e, cell)) in estimates.iter().zip(cells).enumerate() {
-            let m = moments_with_tolerance(&cell, &self.density, self.options.moment_tolerance)?;
+    /// Cells, moments and commands into `buffers.output`, once the filters have run into
+    /// `buffers.prepared`.
+    fn plan(&mut self, input: &StepInput, buffers: &mut Buffers) -> Result<()> {
+        let Buffers {
+            prepared:
+                Prepared {
+                    estimates,
+                    disks,
+                    moved,
+                },
+            sites,
+            cells,
+            output: out,
+        } = buffers;
+        sites.clear();
+        sites.extend(disks.iter().map(Disk::center));
+        self.partitioner
+            .voronoi_cells_into(&self.region, sites, cells)?;
+        out.begin(estimates.len());
+        for (i, (e, cell)) in estimates.iter().zip(cells.iter_mut()).enumerate() {
+            let m = moments_with_tolerance(cell, &self.density, self.options.moment_tolerance)?;
             let mean = sites[i];
             let cost = m.cost_about(&mean);
             let centroid = m.centroid();
@@ -241,13 +284,13 @@ impl<D: Density> Lloyd<D> {
             out.expected_cost += cost;
             member.last_command = command.control();
             out.commands.push(command);
-            out.reports.push(RobotReport {
+            let report = RobotReport {
                 id: member.id,
                 pose: member.slam.pose(),
                 pose_covariance: member.slam.pose_covariance(),
                 disk: disks[i],
                 projected: moved[i],
-                cell,
+                cell: placeholder_cell(),
                 outer_cell: None,
                 centroid,
                 target,
@@ -256,9 +299,10 @@ impl<D: Density> Lloyd<D> {
                 fused: e.fused,
                 gated_out: e.gated_out,
                 missing: e.missing,
-            });
+            };
+            out.place_report(i, report, cell, None);
         }
-        Ok(out)
+        Ok(())
     }
 }
 

@@ -166,4 +166,49 @@ pub trait Planner {
 
     /// One control period: estimation, partition, coverage, control.
     fn step(&mut self, input: &StepInput) -> Result<StepOutput>;
+
+    /// [`step`](Planner::step) written into `out`, for a control loop that keeps one output
+    /// from period to period: the same commands and reports, bit for bit, in storage reused
+    /// from earlier steps (the vectors, and each report's cell vertices). [`Lloyd`] and
+    /// [`GuaranteedCoverage`] (under [`CoverageLaw::Paper`], without the `parallel`
+    /// feature) then allocate nothing in a steady step: no team change, cells and
+    /// observation batches no larger than before. On an error `out` is left as it was.
+    ///
+    /// The default calls [`step`](Planner::step) and moves its output into `out`.
+    ///
+    /// ```
+    /// use coverage_control::coverage::Uniform;
+    /// use coverage_control::estimation::{RangeBearing, Unicycle};
+    /// use coverage_control::geometry::ConvexPolygon;
+    /// use coverage_control::planner::{Lloyd, LloydOptions, Planner, RobotInput, StepInput, StepOutput};
+    /// use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+    ///
+    /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(2.0, 1.0))?;
+    /// let motion = Unicycle::new(Matrix2::identity() * 1e-4)?;
+    /// let sensor = RangeBearing::new(Matrix2::identity() * 1e-4, 3.0, std::f64::consts::TAU)?;
+    /// let mut lloyd = Lloyd::new(region, Uniform::new(), motion, sensor, LloydOptions::default())?;
+    /// lloyd.add_robot(1, Vector3::new(0.2, 0.5, 0.0), Matrix3::zeros())?;
+    /// lloyd.add_robot(2, Vector3::new(1.8, 0.5, 0.0), Matrix3::zeros())?;
+    /// let idle = StepInput {
+    ///     dt: 0.1,
+    ///     robots: vec![RobotInput::new(1, Vector2::zeros()), RobotInput::new(2, Vector2::zeros())],
+    /// };
+    /// let mut out = StepOutput::default();
+    /// for _ in 0..3 {
+    ///     lloyd.step_into(&idle, &mut out)?; // one output, refilled every period
+    /// }
+    /// assert_eq!(out.commands.len(), 2);
+    /// // A bad input (`dt` = 0) fails and leaves the last output as it was.
+    /// let before = out.clone();
+    /// assert!(lloyd.step_into(&StepInput { dt: 0.0, ..idle }, &mut out).is_err());
+    /// assert_eq!(out, before);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`step`](Planner::step).
+    fn step_into(&mut self, input: &StepInput, out: &mut StepOutput) -> Result<()> {
+        *out = self.step(input)?;
+        Ok(())
+    }
 }

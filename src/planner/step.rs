@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
 use crate::estimation::Observation;
-use crate::geometry::{Cell, Disk};
+use crate::geometry::{Cell, CellKind, Disk};
 
 /// A robot's name, stable while other robots join or leave the team.
 pub type RobotId = u32;
@@ -122,4 +122,53 @@ pub struct StepOutput {
     /// The team's expected coverage cost $\mathcal H(b)$ (the Lloyd baseline reports its
     /// Voronoi cost about the point estimates).
     pub expected_cost: f64,
+}
+
+impl StepOutput {
+    /// Empties the output for a step of `robots` robots, keeping its storage: the commands
+    /// are cleared, the reports kept to be overwritten in place by
+    /// [`place_report`](Self::place_report) (and cut to `robots`).
+    pub(crate) fn begin(&mut self, robots: usize) {
+        self.commands.clear();
+        self.commands.reserve(robots);
+        self.reports.truncate(robots);
+        self.reports.reserve(robots - self.reports.len());
+        self.expected_cost = 0.0;
+    }
+
+    /// Makes `report` the `i`-th report (`i` at most the number placed since
+    /// [`begin`](Self::begin)), its cell taken from `cell` and its outer cell from `outer`
+    /// by swapping: the buffers get back the vertex storage of the report replaced, so a
+    /// planner that refills them every step and an output reused from step to step
+    /// allocate nothing. `report`'s own cells are ignored (pass empty ones).
+    pub(crate) fn place_report(
+        &mut self,
+        i: usize,
+        report: RobotReport,
+        cell: &mut Cell,
+        outer: Option<&mut Cell>,
+    ) {
+        let slot = if i < self.reports.len() {
+            let slot = &mut self.reports[i];
+            let old_cell = std::mem::replace(&mut slot.cell, placeholder_cell());
+            let old_outer = slot.outer_cell.take();
+            *slot = report;
+            slot.cell = old_cell;
+            slot.outer_cell = old_outer;
+            slot
+        } else {
+            self.reports.push(report);
+            &mut self.reports[i]
+        };
+        std::mem::swap(&mut slot.cell, cell);
+        match outer {
+            Some(c) => std::mem::swap(slot.outer_cell.get_or_insert_with(placeholder_cell), c),
+            None => slot.outer_cell = None,
+        }
+    }
+}
+
+/// A cell without storage, to fill a report's place until its real cell is swapped in.
+pub(crate) fn placeholder_cell() -> Cell {
+    Cell::empty(CellKind::Voronoi, Point2::origin())
 }

@@ -8,7 +8,9 @@ use super::profile::RobotProfile;
 use super::step::{RobotId, RobotInput, StepInput};
 use crate::control::{MomentumDescent, MomentumGains, UnicycleTracker};
 use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
-use crate::estimation::{Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Snapshot};
+use crate::estimation::{
+    Association, EkfSlam, MotionModel, RangeBearing, SlamOptions, Snapshot, UpdateReport,
+};
 use crate::geometry::{ConvexPolygon, Disk};
 
 /// One robot's own estimator and controller state.
@@ -31,6 +33,8 @@ pub(crate) struct Member {
     pub senses: bool,
     /// The state before the current step, to undo it if the step fails.
     saved: Saved,
+    /// The filter's last update report, kept so that its storage is reused every step.
+    report: UpdateReport,
 }
 
 /// A member's state before a step.
@@ -57,6 +61,25 @@ pub(crate) struct Estimate {
 pub(crate) struct Team {
     pub members: Vec<Member>,
     index: HashMap<RobotId, usize>,
+    /// Storage of a step's checks and site placement, reused from step to step.
+    scratch: Scratch,
+}
+
+/// The per-step vectors of [`Team::prepare`], kept between steps so that a steady step
+/// allocates nothing.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    order: Vec<(usize, Option<usize>)>,
+    seen: Vec<bool>,
+    sites: Vec<Point2<f64>>,
+    placement: SitePlacement,
+}
+
+/// The storage [`partition_sites_into`] works in.
+#[derive(Debug, Clone, Default)]
+struct SitePlacement {
+    sorted: Vec<usize>,
+    original: Vec<Point2<f64>>,
 }
 
 impl Team {
@@ -106,6 +129,7 @@ impl Team {
                 descent: descent.clone(),
                 last_command: nalgebra::Vector2::zeros(),
             },
+            report: UpdateReport::default(),
             descent,
         });
         Ok(())
@@ -153,20 +177,24 @@ impl Team {
 
     /// Checks a step's input against the team before anything is changed: `dt` > 0, every
     /// robot listed at most once and known, finite odometry and measurements, and no odometry
-    /// that would carry an estimate more than 1,000 region diameters away. Returns, for
-    /// every member, its index and its input's position: first the input's robots in input
-    /// order, then the members the input left out (`None`), in team order.
-    pub fn check(
+    /// that would carry an estimate more than 1,000 region diameters away. Writes into
+    /// `order`, for every member, its index and its input's position: first the input's
+    /// robots in input order, then the members the input left out (`None`), in team order.
+    /// `seen` is scratch.
+    fn check(
         &self,
         region: &ConvexPolygon,
         input: &StepInput,
-    ) -> Result<Vec<(usize, Option<usize>)>> {
+        order: &mut Vec<(usize, Option<usize>)>,
+        seen: &mut Vec<bool>,
+    ) -> Result<()> {
         ensure_positive("dt", input.dt)?;
         if self.members.is_empty() {
             return Err(Error::EmptyTeam);
         }
-        let mut seen = vec![false; self.members.len()];
-        let mut order = Vec::with_capacity(self.members.len());
+        seen.clear();
+        seen.resize(self.members.len(), false);
+        order.clear();
         for (pos, r) in input.robots.iter().enumerate() {
             let k = *self.index.get(&r.id).ok_or_else(|| unknown_robot(r.id))?;
             if std::mem::replace(&mut seen[k], true) {
@@ -215,34 +243,37 @@ impl Team {
                 .filter(|&k| !seen[k])
                 .map(|k| (k, None)),
         );
-        Ok(order)
+        Ok(())
     }
 
     /// Predicts every filter with its odometry and, if `use_landmarks`, fuses its
-    /// observations. Call after [`check`](Self::check).
+    /// observations, writing one estimate per entry of `order` into `estimates`. Call after
+    /// [`check`](Self::check).
     ///
     /// A filter that rejects a batch for a numerical reason (a singular innovation) keeps its
     /// prediction, and the batch counts as gated out: one robot's bad geometry must not stop
     /// the team.
-    pub fn estimate(
+    fn estimate(
         &mut self,
         input: &StepInput,
         order: &[(usize, Option<usize>)],
         use_landmarks: bool,
-    ) -> Result<Vec<Estimate>> {
+        estimates: &mut Vec<Estimate>,
+    ) -> Result<()> {
+        estimates.clear();
         #[cfg(feature = "parallel")]
         if rayon::current_num_threads() > 1 && order.len() >= PARALLEL_MIN_ROBOTS {
-            return self.estimate_parallel(input, order, use_landmarks);
+            estimates.extend(self.estimate_parallel(input, order, use_landmarks)?);
+            return Ok(());
         }
-        order
-            .iter()
-            .map(|&(k, pos)| {
-                let r = pos.map(|p| &input.robots[p]);
-                let m = &mut self.members[k];
-                let fuse = use_landmarks && m.senses;
-                run_filter(&mut m.slam, r, m.last_command, k, input.dt, fuse)
-            })
-            .collect()
+        for &(k, pos) in order {
+            let r = pos.map(|p| &input.robots[p]);
+            let m = &mut self.members[k];
+            let fuse = use_landmarks && m.senses;
+            let filter = (&mut m.slam, &mut m.report);
+            estimates.push(run_filter(filter, r, m.last_command, k, input.dt, fuse)?);
+        }
+        Ok(())
     }
 
     /// [`estimate`](Self::estimate) on rayon's pool: the filters are independent, and
@@ -269,7 +300,8 @@ impl Team {
                 let (at, pos) = slot[k];
                 let r = pos.map(|p| &input.robots[p]);
                 let (held, fuse) = (m.last_command, use_landmarks && m.senses);
-                (at, run_filter(&mut m.slam, r, held, k, input.dt, fuse))
+                let filter = (&mut m.slam, &mut m.report);
+                (at, run_filter(filter, r, held, k, input.dt, fuse))
             })
             .collect();
         done.sort_unstable_by_key(|&(pos, _)| pos);
@@ -286,9 +318,9 @@ const PARALLEL_MIN_ROBOTS: usize = 64;
 
 /// One robot's predict and update for a step: member `k`'s filter with input `r`, or, for a
 /// robot missing from the input, with the last command it was sent (`held`) as odometry and
-/// no observations.
+/// no observations. The update reports into the member's own `report`.
 fn run_filter(
-    slam: &mut EkfSlam,
+    (slam, report): (&mut EkfSlam, &mut UpdateReport),
     r: Option<&RobotInput>,
     held: nalgebra::Vector2<f64>,
     k: usize,
@@ -307,7 +339,7 @@ fn run_filter(
     slam.predict(&r.odometry, dt)?;
     let (mut fused, mut gated_out) = (0, 0);
     if use_landmarks && !r.observations.is_empty() {
-        let report = slam.update(&r.observations)?;
+        slam.update_into(&r.observations, report)?;
         for a in &report.associations {
             match a {
                 Association::Fused { .. } | Association::Created { .. } => fused += 1,
@@ -324,7 +356,9 @@ fn run_filter(
     })
 }
 
-/// What the first half of a step gives either planner.
+/// What the first half of a step gives either planner; the planner keeps one and
+/// [`Team::prepare`] refills it every step.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Prepared {
     /// One per member: the input's robots in input order, then the missing ones.
     pub estimates: Vec<Estimate>,
@@ -335,33 +369,53 @@ pub(crate) struct Prepared {
 }
 
 impl Team {
-    /// The shared first half of a step: check the input, run every filter, and turn the
-    /// estimates into disks centred in the region, of radius at `confidence` (zero for
-    /// `None`, the point estimates of Lloyd).
+    /// The shared first half of a step, into `out` (its storage reused): check the input,
+    /// run every filter, and turn the estimates into disks centred in the region, of radius
+    /// at `confidence` (zero for `None`, the point estimates of Lloyd).
     pub fn prepare(
         &mut self,
         region: &ConvexPolygon,
         input: &StepInput,
         use_landmarks: bool,
         confidence: Option<f64>,
-    ) -> Result<Prepared> {
-        let order = self.check(region, input)?;
+        out: &mut Prepared,
+    ) -> Result<()> {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let result = self.prepare_with(region, input, use_landmarks, confidence, out, &mut scratch);
+        self.scratch = scratch;
+        result
+    }
+
+    fn prepare_with(
+        &mut self,
+        region: &ConvexPolygon,
+        input: &StepInput,
+        use_landmarks: bool,
+        confidence: Option<f64>,
+        out: &mut Prepared,
+        scratch: &mut Scratch,
+    ) -> Result<()> {
+        self.check(region, input, &mut scratch.order, &mut scratch.seen)?;
         self.save();
         let prepared = self
-            .estimate(input, &order, use_landmarks)
-            .and_then(|estimates| {
-                let (sites, moved) = partition_sites(
+            .estimate(input, &scratch.order, use_landmarks, &mut out.estimates)
+            .and_then(|()| {
+                partition_sites_into(
                     region,
-                    estimates
+                    out.estimates
                         .iter()
                         .map(|e| self.members[e.member].slam.position()),
+                    &mut scratch.sites,
+                    &mut out.moved,
+                    &mut scratch.placement,
                 )?;
-                let disks = disks(self, &estimates, &sites, confidence)?;
-                Ok(Prepared {
-                    estimates,
-                    disks,
-                    moved,
-                })
+                disks_into(
+                    self,
+                    &out.estimates,
+                    &scratch.sites,
+                    confidence,
+                    &mut out.disks,
+                )
             });
         if prepared.is_err() {
             self.rollback();
@@ -403,8 +457,22 @@ pub(crate) fn partition_sites(
     region: &ConvexPolygon,
     estimates: impl Iterator<Item = Point2<f64>>,
 ) -> Result<(Vec<Point2<f64>>, Vec<bool>)> {
-    let mut sites = Vec::new();
-    let mut moved = Vec::new();
+    let (mut sites, mut moved) = (Vec::new(), Vec::new());
+    let mut placement = SitePlacement::default();
+    partition_sites_into(region, estimates, &mut sites, &mut moved, &mut placement)?;
+    Ok((sites, moved))
+}
+
+/// [`partition_sites`] into `sites` and `moved` (cleared first), with `placement` as scratch.
+fn partition_sites_into(
+    region: &ConvexPolygon,
+    estimates: impl Iterator<Item = Point2<f64>>,
+    sites: &mut Vec<Point2<f64>>,
+    moved: &mut Vec<bool>,
+    placement: &mut SitePlacement,
+) -> Result<()> {
+    sites.clear();
+    moved.clear();
     for p in estimates {
         if region.contains(&p) {
             sites.push(p);
@@ -414,18 +482,27 @@ pub(crate) fn partition_sites(
             moved.push(true);
         }
     }
-    separate_coincident(region, &mut sites, &mut moved);
-    Ok((sites, moved))
+    separate_coincident(region, sites, moved, placement);
+    Ok(())
 }
 
 /// Moves later duplicates a tiny step toward the region's centroid (inside, by convexity).
-fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved: &mut [bool]) {
-    let mut order: Vec<usize> = (0..sites.len()).collect();
-    order.sort_by(|&a, &b| {
+fn separate_coincident(
+    region: &ConvexPolygon,
+    sites: &mut [Point2<f64>],
+    moved: &mut [bool],
+    placement: &mut SitePlacement,
+) {
+    let order = &mut placement.sorted;
+    order.clear();
+    order.extend(0..sites.len());
+    // Ties broken by index: the order a stable sort gives, without its buffer.
+    order.sort_unstable_by(|&a, &b| {
         sites[a]
             .x
             .total_cmp(&sites[b].x)
             .then(sites[a].y.total_cmp(&sites[b].y))
+            .then(a.cmp(&b))
     });
     let centre = region.centroid();
     // Well above the geometry's coincidence rule (1e-12 of the size plus the coordinates'
@@ -434,7 +511,9 @@ fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved:
     let magnitude = lo.x.abs().max(lo.y.abs()).max(hi.x.abs()).max(hi.y.abs());
     let eps = (1e-9 * region.diameter())
         .max(4.0 * (1e-12 * region.diameter() + 8.0 * f64::EPSILON * magnitude));
-    let original = sites.to_vec();
+    let original = &mut placement.original;
+    original.clear();
+    original.extend_from_slice(sites);
     let mut run = 0.0;
     for w in 1..order.len() {
         let (a, b) = (order[w - 1], order[w]);
@@ -452,23 +531,22 @@ fn separate_coincident(region: &ConvexPolygon, sites: &mut [Point2<f64>], moved:
     }
 }
 
-/// The disks of a team from filters and centres: radius at `confidence` (zero when
-/// `confidence` is `None`).
-fn disks(
+/// The disks of a team from filters and centres, into `disks` (cleared first): radius at
+/// `confidence` (zero when `confidence` is `None`).
+fn disks_into(
     team: &Team,
     estimates: &[Estimate],
     sites: &[Point2<f64>],
     confidence: Option<f64>,
-) -> Result<Vec<Disk>> {
-    estimates
-        .iter()
-        .zip(sites)
-        .map(|(e, c)| {
-            let r = match confidence {
-                Some(p) => team.members[e.member].slam.uncertainty_radius(p)?,
-                None => 0.0,
-            };
-            Disk::new(*c, r)
-        })
-        .collect()
+    disks: &mut Vec<Disk>,
+) -> Result<()> {
+    disks.clear();
+    for (e, c) in estimates.iter().zip(sites) {
+        let r = match confidence {
+            Some(p) => team.members[e.member].slam.uncertainty_radius(p)?,
+            None => 0.0,
+        };
+        disks.push(Disk::new(*c, r)?);
+    }
+    Ok(())
 }
