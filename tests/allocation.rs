@@ -1,5 +1,5 @@
 //! Heap allocations in the planners' steady state, counted by a global allocator that this
-//! test binary (its own process, one test at a time) installs.
+//! test binary installs (its tests take turns: the counter is global).
 //!
 //! [`Planner::step_into`] refills the caller's output and the planner's own buffers (the
 //! team's per-step vectors, the filters' update reports and snapshots, the partition's
@@ -53,7 +53,10 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations made by `f` (this test binary runs one test at a time: see `main` below).
+/// Held by each test for its whole run: the counter is global, so tests must not overlap.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Allocations made by `f` (the tests take [`SERIAL`], so no other test counts meanwhile).
 fn allocations<T>(f: impl FnOnce() -> T) -> (T, usize) {
     ALLOCATIONS.store(0, Ordering::SeqCst);
     COUNTING.store(true, Ordering::SeqCst);
@@ -126,6 +129,7 @@ fn step_into_allocations<P: Planner>(mut planner: P, input: &StepInput) -> usize
 /// whatever the team's size), and with `parallel`, whose fork-join collects into fresh vectors.
 #[test]
 fn steady_step_into_allocates_nothing_but_the_triangulation() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut lloyd_counts = Vec::new();
     for robots in [8, 32] {
         let s = scenario(robots);
@@ -145,6 +149,7 @@ fn steady_step_into_allocates_nothing_but_the_triangulation() {
         lloyd_counts.push(lloyd);
     }
     // A dozen whatever the team's size (11 and 12 measured): not one per robot.
+    #[cfg(not(feature = "parallel"))]
     assert!(
         lloyd_counts[1] < lloyd_counts[0] + 8,
         "Lloyd: {lloyd_counts:?}"
@@ -158,6 +163,7 @@ const DELAUNATOR_ALLOCATIONS: usize = 16;
 /// [`Planner::step`] allocates its output and, beyond it, what `step_into` does.
 #[test]
 fn step_allocates_its_output_and_little_else() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     for robots in [8, 32] {
         let s = scenario(robots);
         let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));

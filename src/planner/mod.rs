@@ -169,10 +169,12 @@ pub trait Planner {
 
     /// [`step`](Planner::step) written into `out`, for a control loop that keeps one output
     /// from period to period: the same commands and reports, bit for bit, in storage reused
-    /// from earlier steps (the vectors, and each report's cell vertices). [`Lloyd`] and
-    /// [`GuaranteedCoverage`] (under [`CoverageLaw::Paper`], without the `parallel`
-    /// feature) then allocate nothing in a steady step: no team change, cells and
-    /// observation batches no larger than before. On an error `out` is left as it was.
+    /// from earlier steps (the vectors, and each report's cell vertices). In a steady step
+    /// (no team change, cells and observation batches no larger than before, one thread)
+    /// [`GuaranteedCoverage`] under [`CoverageLaw::Paper`] then allocates nothing, and
+    /// [`Lloyd`] only the dozen vectors `delaunator` allocates inside each triangulation
+    /// (as does the paper law's Voronoi fallback, in a step where some gV cell is empty).
+    /// On an error `out` is left as it was.
     ///
     /// The default calls [`step`](Planner::step) and moves its output into `out`.
     ///
