@@ -101,7 +101,8 @@
 //!   the same as on one thread.
 //! - `serde`: `Serialize` and `Deserialize` on the public data types (below), the compact
 //!   binary encoding of [`planner::DiskMessage`] (postcard), and a recorded run as JSON
-//!   ([`sim::History::to_json`], [`sim::History::from_json`]).
+//!   (`sim::History::to_json` and `from_json`, named without links so that the docs also
+//!   build without the feature).
 //! - `zenoh`: [`transport`]'s Zenoh implementation, robots exchanging disks over Zenoh
 //!   (implies `serde`).
 //!

@@ -5,7 +5,8 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use super::density::{Density, Triangle, fan_moments};
-use super::gaussian_boundary::{boundary_mass, boundary_moments};
+use super::gaussian_boundary::{self, Assembled, finish};
+use super::gaussian_recursion::Wanted;
 use super::moments::Moments;
 use super::quadrature::{self, GAUSS_WEIGHTS, KRONROD_NODES};
 use crate::error::{
@@ -140,8 +141,10 @@ impl Density for Gaussian {
         if self.weight == 0.0 || boundary.len() < 3 {
             return Ok(Moments::zero());
         }
-        let vertex = |k: usize| self.whiten(&boundary[k]);
-        match boundary_moments(boundary.len(), vertex, self.whiten(center), rel_tol) {
+        let found = self
+            .whitened_routes(center, boundary, rel_tol, Wanted::All)
+            .map(|(a, about)| finish(&a, about));
+        match found {
             Some(w) => self.unwhiten(&w),
             None => fan_moments(self, center, boundary, rel_tol),
         }
@@ -156,19 +159,52 @@ impl Density for Gaussian {
         if self.weight == 0.0 || boundary.len() < 3 {
             return Ok(0.0);
         }
-        let vertex = |k: usize| self.whiten(&boundary[k]);
-        match boundary_mass(boundary.len(), vertex, self.whiten(center), rel_tol) {
+        let found = self
+            .whitened_routes(center, boundary, rel_tol, Wanted::Mass)
+            .map(|(a, _)| a.mass);
+        match found {
             Some(m) => Ok(self.weight * self.chol[(0, 0)] * self.chol[(1, 1)] * m),
             None => Ok(fan_moments(self, center, boundary, rel_tol)?.mass()),
         }
     }
 }
 
+/// Polygons up to this many vertices are whitened once into a stack buffer; larger ones are
+/// whitened vertex by vertex as the routes ask (they read each vertex a few times).
+const WHITENED_ON_STACK: usize = 32;
+
 impl Gaussian {
     /// z = L⁻¹(q − μ).
     #[inline]
     pub(crate) fn whiten(&self, q: &Point2<f64>) -> Point2<f64> {
         Point2::from(self.inv_chol * (q - self.mean))
+    }
+
+    /// The one-pass routes of [`gaussian_boundary::boundary`] on the whitened polygon (about the point they
+    /// return), `None` where none certifies.
+    fn whitened_routes(
+        &self,
+        center: &Point2<f64>,
+        boundary: &[Point2<f64>],
+        rel_tol: f64,
+        wanted: Wanted,
+    ) -> Option<(Assembled, Point2<f64>)> {
+        let (o, n) = (self.whiten(center), boundary.len());
+        if n <= WHITENED_ON_STACK {
+            let z = self.whitened_on_stack(boundary);
+            gaussian_boundary::boundary(n, &|k| z[k], o, rel_tol, wanted)
+        } else {
+            gaussian_boundary::boundary(n, &|k| self.whiten(&boundary[k]), o, rel_tol, wanted)
+        }
+    }
+
+    /// The first [`WHITENED_ON_STACK`] points of `boundary`, whitened.
+    fn whitened_on_stack(&self, boundary: &[Point2<f64>]) -> [Point2<f64>; WHITENED_ON_STACK] {
+        let mut z = [Point2::origin(); WHITENED_ON_STACK];
+        for (z, q) in z.iter_mut().zip(boundary) {
+            *z = self.whiten(q);
+        }
+        z
     }
 
     /// Moments of φ from those of e^{−|z|²/2} over the whitened region.

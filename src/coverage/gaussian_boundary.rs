@@ -20,7 +20,10 @@
 //! share are integrated again in 4 or 16 pieces. The combined bound (rule plus rounding,
 //! propagated through the formulas) is checked against the fan's guarantee.
 //!
-//! The routes, in turn ([`boundary`]): small cells (whitened radius ≤ 0.2 about their
+//! The routes, in turn ([`boundary`]): cells small enough for the ray series
+//! ([`series_moments`], $|o|\rho + \rho^2/2 \le 1$ about their bounding box's centre), which
+//! needs no exponential per node and nearly always certifies; then small cells (whitened
+//! radius ≤ 0.2 about their
 //! bounding box's centre) lose their second moments to cancellation here (terms of the size
 //! of the mass, a result of mass × radius²), so they take [`recursion_moments`] first, whose
 //! terms are all of the size of the result; then these direct formulas; then the recursion
@@ -35,6 +38,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 use super::gauss_bound::{DEGREE5, gauss5, growth_ellipse};
 use super::gaussian::WhitenedMoments;
 use super::gaussian_recursion::{Wanted, recursion_moments};
+use super::gaussian_series::series_moments;
 use super::quadrature;
 
 /// Number of edge integrands: mass share, ∫w ds, ∫(x − oₓ)w ds, ∫(y − o_y)w ds.
@@ -216,6 +220,7 @@ pub(crate) fn meets(a: &Assembled, rel_tol: f64, size: f64) -> bool {
 ///
 /// `None` when the polygon has zero mass or its error bound cannot meet `rel_tol` (the
 /// caller then fans it into triangles).
+#[cfg(test)]
 pub(crate) fn boundary_moments(
     n: usize,
     vertex: impl Fn(usize) -> Point2<f64>,
@@ -228,6 +233,7 @@ pub(crate) fn boundary_moments(
 /// The mass alone of $e^{-|z|^2/2}$ over the polygon, to a relative `rel_tol`, by the same
 /// routes as [`boundary_moments`] with only the mass certified (the recursion then carries
 /// only its l = 0 chain, a third of the work). `None` as there.
+#[cfg(test)]
 pub(crate) fn boundary_mass(
     n: usize,
     vertex: impl Fn(usize) -> Point2<f64>,
@@ -241,7 +247,7 @@ pub(crate) fn boundary_mass(
 /// rule (whole edges, then in 4 or 16 pieces the edges whose bound is too coarse), the recursion for
 /// medium cells the direct formulas lose to cancellation, adaptive Gauss–Kronrod. Returns
 /// the moments with the point they are taken about.
-fn boundary(
+pub(crate) fn boundary(
     n: usize,
     vertex: &impl Fn(usize) -> Point2<f64>,
     o: Point2<f64>,
@@ -267,7 +273,6 @@ fn boundary(
             o,
         })
     };
-    let size = radius_about(n, vertex, o);
     // Relative rounding of one edge's share (a 5-term rule of values a few ulps off) and of
     // summing n of them.
     let rounding = (16 + n) as f64 * f64::EPSILON;
@@ -280,6 +285,11 @@ fn boundary(
         });
     let centre = nalgebra::center(&lo, &hi);
     let centre_size = radius_about(n, vertex, centre);
+    // Small cells first take the series along the fan's rays: no exponential per node.
+    if let Some(a) = series_moments(n, vertex, centre, centre_size, rel_tol, wanted) {
+        return Some((a, centre));
+    }
+    let size = radius_about(n, vertex, o);
     let recursion = |limit: f64| {
         (centre_size <= limit)
             .then(|| recursion_moments(n, vertex, centre, centre_size, rel_tol, wanted))
@@ -381,9 +391,11 @@ fn boundary(
 
 /// The polygon's radius about o: its farthest vertex.
 fn radius_about(n: usize, vertex: &impl Fn(usize) -> Point2<f64>, o: Point2<f64>) -> f64 {
+    // One square root: it is monotone and correctly rounded, so this is the largest norm.
     (0..n)
-        .map(|k| (vertex(k) - o).norm())
+        .map(|k| (vertex(k) - o).norm_squared())
         .fold(0.0_f64, f64::max)
+        .sqrt()
 }
 
 /// Cells up to this whitened radius (about their bounding box's centre) take
@@ -397,7 +409,7 @@ const SERIES_FIRST_SIZE: f64 = 0.2;
 /// before the adaptive rule (its truncation order is then still within reach).
 const SERIES_FALLBACK_SIZE: f64 = 1.0;
 
-fn finish(a: &Assembled, o: Point2<f64>) -> WhitenedMoments {
+pub(crate) fn finish(a: &Assembled, o: Point2<f64>) -> WhitenedMoments {
     let d = a.first / a.mass;
     WhitenedMoments {
         mass: a.mass,

@@ -25,12 +25,18 @@
 //! - [`Gaussian`] (and each component of a [`GaussianMixture`]): whitening maps the triangle to
 //!   one where the weight is $e^{-|z|^2/2}$; one coordinate is integrated in closed form (erf),
 //!   the other by adaptive Gauss–Kronrod (7/15) until |Kronrod − Gauss| ≤ ε on every moment.
-//!   A whole cell is first tried in one pass over its edges (Green's theorem, the 5- or 7-point
-//!   Gauss rule with one exponential per node; for small cells a cancellation-free recursion
-//!   over the powers of the offset from the cell's centre). The rule's error there is bounded
-//!   rigorously, on a Bernstein ellipse around each edge (the integrands are entire), and
-//!   that result is kept only if its propagated bound (rule, truncation and rounding) meets
-//!   the guarantee above with a margin of 4; otherwise an adaptive rule, and last the fan.
+//!   A small cell (whitened, $|o|\rho + \rho^2/2 \le 1$ about its bounding box's centre o,
+//!   ρ its radius) is integrated along the rays of a fan from o: along a ray the weight is
+//!   $e^{-ar-br^2}$, whose power series in r has a three-term recursion, so the inner
+//!   integrals need no exponential and the Gauss rule along each edge is exact for the
+//!   truncated series; the truncation is bounded by a majorant series. Larger cells are tried
+//!   in one pass over their edges (Green's theorem, the 5- or 7-point Gauss rule with one
+//!   exponential per node; up to whitened radius 1 a cancellation-free recursion over the
+//!   powers of the offset from the cell's centre). The rule's error there is bounded
+//!   rigorously, on a Bernstein ellipse around each edge (the integrands are entire). Every
+//!   route's result is kept only if its propagated bound (rule, truncation and rounding)
+//!   meets the guarantee above with a margin of 4; otherwise an adaptive rule, and last the
+//!   fan.
 //!   [`mass`] certifies the mass alone, which on small cells costs a third of all moments.
 //! - [`GridDensity`]: exact to rounding (clipped against the grid cells, integrated by a rule
 //!   exact for the bilinear integrand).
@@ -62,6 +68,7 @@ mod gauss_bound;
 mod gaussian;
 mod gaussian_boundary;
 mod gaussian_recursion;
+mod gaussian_series;
 mod grid;
 mod integrate;
 mod mixture;
