@@ -191,20 +191,14 @@ impl Gaussian {
     ) -> Option<(Assembled, Point2<f64>)> {
         let (o, n) = (self.whiten(center), boundary.len());
         if n <= WHITENED_ON_STACK {
-            let z = self.whitened_on_stack(boundary);
+            let mut z = [Point2::origin(); WHITENED_ON_STACK];
+            for (z, q) in z.iter_mut().zip(boundary) {
+                *z = self.whiten(q);
+            }
             gaussian_boundary::boundary(n, &|k| z[k], o, rel_tol, wanted)
         } else {
             gaussian_boundary::boundary(n, &|k| self.whiten(&boundary[k]), o, rel_tol, wanted)
         }
-    }
-
-    /// The first [`WHITENED_ON_STACK`] points of `boundary`, whitened.
-    fn whitened_on_stack(&self, boundary: &[Point2<f64>]) -> [Point2<f64>; WHITENED_ON_STACK] {
-        let mut z = [Point2::origin(); WHITENED_ON_STACK];
-        for (z, q) in z.iter_mut().zip(boundary) {
-            *z = self.whiten(q);
-        }
-        z
     }
 
     /// Moments of φ from those of e^{−|z|²/2} over the whitened region.

@@ -19,8 +19,8 @@
 //!   $A = \max_k |o\cdot d_k| \ge |a|$ (a is linear along an edge) and
 //!   $B = \rho^2/2 \ge b$ (ρ the largest $|d_k|$, which bounds |d| on the polygon), so every $S_j$ is off by at most
 //!   $\sum_{n > N}\hat c_n/(N + 3) = (e^{A+B} - \sum_{n\le N}\hat c_n)/(N + 3)$. N is the
-//!   smallest order whose bound, summed over the fan ($\sum_k |c_k|$), meets half the budget
-//!   of [`meets`]; the rest is left to rounding.
+//!   smallest order whose bound, summed over the fan ($\sum_k |c_k|$), meets four fifths of
+//!   the budget of [`meets`]; the rest is left to rounding.
 //! - **Rounding.** Every term is at most $e^{A+B}$ times the weights, and the result at least
 //!   $e^{-(A+B)}$ times the area: for small cells ($A + B \le$ [`SERIES_LIMIT`]) nothing
 //!   cancels, and the bound charges each node's recursion, the sums and the rule's nodes.
@@ -152,7 +152,8 @@ impl Lanes {
     };
 }
 
-/// Running sums about o: mass, first moment, second-moment entries xx, xy, yy.
+/// Running sums about o, lane by lane (added up at the end): mass, first moment,
+/// second-moment entries xx, xy, yy.
 #[derive(Default)]
 struct Sums {
     mass: f64,
@@ -193,9 +194,10 @@ fn flush<const ALL: bool>(lanes: &mut Lanes, o: Point2<f64>, order: usize, sums:
         sums.fx += (f * px).reduce_add();
         sums.fy += (f * py).reduce_add();
         let q = wc * s2;
-        sums.qxx += (q * px * px).reduce_add();
-        sums.qxy += (q * px * py).reduce_add();
-        sums.qyy += (q * py * py).reduce_add();
+        let (qx, qy) = (q * px, q * py);
+        sums.qxx += (qx * px).reduce_add();
+        sums.qxy += (qx * py).reduce_add();
+        sums.qyy += (qy * py).reduce_add();
     }
     lanes.len = 0;
 }
@@ -263,9 +265,9 @@ pub(crate) fn series_moments(
     // e ≥ e^{A+B}; the mass of f is at least area · e^{−(A+B)} ≥ area / e.
     let e = (a + b).exp() * (1.0 + 4.0 * f64::EPSILON);
     let mass_low = 0.5 * area2 / e;
-    // Half of `meets`' budget (¼ ε m) goes to the truncation; ρ's powers cancel on both sides
-    // for the first and second moments.
-    let (order, tail) = series_order(a, b, e, 0.125 * rel_tol * mass_low / abs_cross)?;
+    // Four fifths of `meets`' budget (¼ ε m) go to the truncation, the rest is far more
+    // than the rounding; ρ's powers cancel on both sides for the first and second moments.
+    let (order, tail) = series_order(a, b, e, 0.2 * rel_tol * mass_low / abs_cross)?;
     let nodes = match wanted {
         Wanted::All => (order + 4) / 2,
         Wanted::Mass => (order + 2) / 2,
