@@ -2,7 +2,8 @@
 
 use nalgebra::Point2;
 
-use super::polygon::{cross, point_set_diameter, signed_area2};
+use super::diameter::point_set_diameter;
+use super::polygon::{cross, signed_area2};
 
 /// Which partition a [`Cell`] belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

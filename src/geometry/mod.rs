@@ -21,9 +21,11 @@
 mod cell;
 mod constraint;
 mod delaunay_voronoi;
+mod diameter;
 mod disk;
 mod disk_clip;
 mod envelope;
+mod hull;
 #[cfg(test)]
 mod parry_glue;
 mod partition;
@@ -33,6 +35,7 @@ mod power;
 mod shrink;
 
 pub use cell::{Cell, CellKind};
+pub(crate) use diameter::point_set_diameter;
 pub use disk::Disk;
 pub use disk_clip::clip_to_disk;
 pub use partition::{
@@ -40,6 +43,5 @@ pub use partition::{
     guaranteed_cells, voronoi_cell, voronoi_cells,
 };
 pub use polygon::ConvexPolygon;
-pub(crate) use polygon::point_set_diameter;
 pub use power::{power_cell, power_cells, power_cells_into};
 pub use shrink::{convex_depth, shrink_convex};

@@ -3,6 +3,7 @@
 use nalgebra::{Point2, Vector2};
 
 use super::constraint::Constraint;
+use super::hull::convex_hull;
 use crate::error::{Error, Result, ensure_finite_point};
 
 /// A convex polygon with counter-clockwise vertices, no repeated and no collinear vertices.
@@ -280,7 +281,7 @@ impl ConvexPolygon {
 
     /// The diameter: the largest distance between two vertices.
     pub fn diameter(&self) -> f64 {
-        point_set_diameter(&self.vertices)
+        super::diameter::point_set_diameter(&self.vertices)
     }
 
     /// The axis-aligned bounding box, as its (min, max) corners.
@@ -503,55 +504,6 @@ fn area_and_centroid(vertices: &[Point2<f64>], origin: &Point2<f64>) -> (f64, Po
     }
     let centroid = origin + Vector2::new(mx, my) / (3.0 * a2);
     (a2 / 2.0, centroid)
-}
-
-/// The convex hull of `points`, counter-clockwise, by Andrew's monotone chain with the exact
-/// orientation test: no repeated and no (exactly) collinear vertices.
-fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
-    let mut pts: Vec<Point2<f64>> = points.to_vec();
-    pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    // -0.0 and 0.0 sort apart but are one point.
-    pts.dedup_by(|a, b| a == b);
-    if pts.len() < 3 {
-        return pts;
-    }
-    let turn = |o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>| {
-        robust::orient2d(
-            robust::Coord { x: o.x, y: o.y },
-            robust::Coord { x: a.x, y: a.y },
-            robust::Coord { x: b.x, y: b.y },
-        )
-    };
-    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for p in iter {
-            while hull.len() >= start + 2
-                && turn(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(*p);
-        }
-        hull.pop();
-    }
-    hull
-}
-
-/// The largest distance between two of `points` (0 for fewer than two): the diameter of
-/// their convex hull. O(n²), fine for the tens of vertices of a cell.
-pub(crate) fn point_set_diameter(points: &[Point2<f64>]) -> f64 {
-    points
-        .iter()
-        .enumerate()
-        .flat_map(|(k, a)| points[k + 1..].iter().map(move |b| (a - b).norm_squared()))
-        .fold(0.0, f64::max)
-        .sqrt()
 }
 
 /// z component of the cross product of two plane vectors.
