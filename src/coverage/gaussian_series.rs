@@ -99,6 +99,17 @@ static INVERSES: Inverses = {
 /// A Gauss–Legendre rule on [0, 1]: (node, weight), the first `len` entries used.
 type Rule = [(f64, f64); MAX_NODES];
 
+/// The rules of up to [`LANES`] nodes as (nodes, weights) lanes, padded with weight 0 at 0.
+static PADDED: LazyLock<[([f64; LANES], [f64; LANES]); LANES + 1]> = LazyLock::new(|| {
+    std::array::from_fn(|g| {
+        let (mut u, mut w) = ([0.0; LANES], [0.0; LANES]);
+        for (i, &(ui, wi)) in RULES[g][..g].iter().enumerate() {
+            (u[i], w[i]) = (ui, wi);
+        }
+        (u, w)
+    })
+});
+
 /// `RULES[g]`: the g-point rule, g = 1..=[`MAX_NODES`].
 static RULES: LazyLock<[Rule; MAX_NODES + 1]> =
     LazyLock::new(|| std::array::from_fn(gauss_legendre));
@@ -168,6 +179,13 @@ struct Sums {
 #[inline]
 fn flush<const ALL: bool>(lanes: &mut Lanes, o: Point2<f64>, order: usize, sums: &mut Sums) {
     let (px, py, wc) = (V::from(lanes.px), V::from(lanes.py), V::from(lanes.wc));
+    add_nodes::<ALL>(wc, px, py, o, order, sums);
+    lanes.len = 0;
+}
+
+/// Adds to `sums` the nodes p = (`px`, `py`) with weights `wc` (one per lane).
+#[inline]
+fn add_nodes<const ALL: bool>(wc: V, px: V, py: V, o: Point2<f64>, order: usize, sums: &mut Sums) {
     // −a and −2b of every lane's ray.
     let na = -(px * o.x + py * o.y);
     let nb = -(px * px + py * py);
@@ -199,7 +217,6 @@ fn flush<const ALL: bool>(lanes: &mut Lanes, o: Point2<f64>, order: usize, sums:
         sums.qxy += (qx * py).reduce_add();
         sums.qyy += (qy * py).reduce_add();
     }
-    lanes.len = 0;
 }
 
 /// The truncation order N and its bound per unit of $|c_k|$ (see the module docs), or
@@ -249,7 +266,7 @@ pub(crate) fn series_moments(
     let (mut area2, mut abs_cross, mut edges, mut a) = (0.0, 0.0, 0usize, 0.0_f64);
     let mut first = d(0);
     for k in 0..n {
-        let next = d((k + 1) % n);
+        let next = d(if k + 1 == n { 0 } else { k + 1 });
         let c = first.x * next.y - first.y * next.x;
         area2 += c;
         abs_cross += c.abs();
@@ -272,37 +289,59 @@ pub(crate) fn series_moments(
         Wanted::All => (order + 4) / 2,
         Wanted::Mass => (order + 2) / 2,
     };
-    let rule = &RULES[nodes][..nodes];
     let mut sums = Sums::default();
-    let mut lanes = Lanes::EMPTY;
-    let mut start = d(0);
-    for k in 0..n {
-        let end = d((k + 1) % n);
-        let c = start.x * end.y - start.y * end.x;
-        if c != 0.0 {
-            let step = end - start;
-            for &(u, w) in rule {
-                let i = lanes.len;
-                lanes.wc[i] = c * w;
-                lanes.px[i] = start.x + u * step.x;
-                lanes.py[i] = start.y + u * step.y;
-                lanes.len += 1;
-                if lanes.len == LANES {
-                    match wanted {
-                        Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
-                        Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
+    if nodes <= LANES {
+        // One edge's nodes fill the lanes, the rule padded with weight-0 nodes.
+        let (u, w) = (V::from(PADDED[nodes].0), V::from(PADDED[nodes].1));
+        let mut start = d(0);
+        for k in 0..n {
+            let end = d(if k + 1 == n { 0 } else { k + 1 });
+            let c = start.x * end.y - start.y * end.x;
+            if c != 0.0 {
+                let (wc, px, py) = (
+                    w * c,
+                    u * (end.x - start.x) + start.x,
+                    u * (end.y - start.y) + start.y,
+                );
+                match wanted {
+                    Wanted::All => add_nodes::<true>(wc, px, py, o, order, &mut sums),
+                    Wanted::Mass => add_nodes::<false>(wc, px, py, o, order, &mut sums),
+                }
+            }
+            start = end;
+        }
+    } else {
+        let rule = &RULES[nodes][..nodes];
+        let mut lanes = Lanes::EMPTY;
+        let mut start = d(0);
+        for k in 0..n {
+            let end = d(if k + 1 == n { 0 } else { k + 1 });
+            let c = start.x * end.y - start.y * end.x;
+            if c != 0.0 {
+                let step = end - start;
+                for &(u, w) in rule {
+                    let i = lanes.len;
+                    lanes.wc[i] = c * w;
+                    lanes.px[i] = start.x + u * step.x;
+                    lanes.py[i] = start.y + u * step.y;
+                    lanes.len += 1;
+                    if lanes.len == LANES {
+                        match wanted {
+                            Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
+                            Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
+                        }
                     }
                 }
             }
+            start = end;
         }
-        start = end;
-    }
-    if lanes.len > 0 {
-        // The unused lanes still hold earlier (finite) nodes: a zero weight drops them.
-        lanes.wc[lanes.len..].fill(0.0);
-        match wanted {
-            Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
-            Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
+        if lanes.len > 0 {
+            // The unused lanes still hold earlier (finite) nodes: a zero weight drops them.
+            lanes.wc[lanes.len..].fill(0.0);
+            match wanted {
+                Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
+                Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
+            }
         }
     }
     // Rounding per unit of |c_k|, as a multiple of ε·e: each node's recursion (3ε a step,
