@@ -206,3 +206,63 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// At the fine tolerance of issue 15 (1e-6, hundreds of vertices per cell): the computed
+    /// gV vertices lie in the exact gV, the computed gV and dgV are on their safe sides of
+    /// the exact cells and within the tolerance of them, gV ⊆ V(p) ⊆ dgV for true positions
+    /// in the disks, and the gV cells are disjoint while the dgV cells cover the region.
+    #[test]
+    fn fine_tolerance_keeps_the_sandwich_and_the_sides(
+        disks in team(),
+        offsets in prop::collection::vec((0.0..1.0f64, 0.0..std::f64::consts::TAU), 12),
+    ) {
+        let tol = 1e-6;
+        let gv = guaranteed_cells(&region(), &disks, tol).unwrap();
+        let dgv = dual_guaranteed_cells(&region(), &disks, tol).unwrap();
+        let truth: Vec<_> = disks
+            .iter()
+            .zip(&offsets)
+            .map(|(d, &(s, a))| {
+                let p = d.center() + Vector2::new(a.cos(), a.sin()) * (s * d.radius());
+                region().project(&p).unwrap()
+            })
+            .collect();
+        for i in 0..disks.len() {
+            for v in gv[i].vertices() {
+                prop_assert!(in_exact_gv(&disks, i, v, 1e-9));
+            }
+        }
+        let gv_total: f64 = gv.iter().map(Cell::area).sum();
+        let dgv_total: f64 = dgv.iter().map(Cell::area).sum();
+        prop_assert!(gv_total <= SIDE * SIDE * (1.0 + 1e-12));
+        prop_assert!(dgv_total >= SIDE * SIDE * (1.0 - 1e-12));
+        for q in samples(30) {
+            let nearest = (0..truth.len())
+                .min_by(|&a, &b| (q - truth[a]).norm().total_cmp(&(q - truth[b]).norm()))
+                .unwrap();
+            for i in 0..disks.len() {
+                let in_v = i == nearest;
+                if gv[i].contains(&q) {
+                    prop_assert!(in_v || boundary_distance(&gv[i], &q) < 1e-9, "gV {i} ⊄ V");
+                    prop_assert!(in_exact_gv(&disks, i, &q, 1e-9));
+                }
+                if in_v {
+                    prop_assert!(dgv[i].contains(&q), "V {i} ⊄ dgV");
+                }
+                if in_exact_dgv(&disks, i, &q, -1e-9) {
+                    prop_assert!(dgv[i].contains(&q), "exact dgV point {q} outside computed dgV {i}");
+                }
+                if in_exact_gv(&disks, i, &q, -1e-9) && !gv[i].contains(&q) {
+                    prop_assert!(boundary_distance(&gv[i], &q) <= tol + 1e-9);
+                }
+                if dgv[i].contains(&q) && !in_exact_dgv(&disks, i, &q, 1e-9) {
+                    prop_assert!(boundary_distance(&dgv[i], &q) <= tol + 1e-9);
+                }
+            }
+            prop_assert!(gv.iter().filter(|c| c.contains(&q)).count() <= 1);
+        }
+    }
+}

@@ -59,6 +59,29 @@ impl Branch {
         let w = Vector2::new(-self.axis.y, self.axis.x);
         self.mid + self.axis * (self.side * self.a * ch) + w * (self.b * sh)
     }
+
+    /// The centre of the hyperbola (the midpoint of the foci).
+    #[inline]
+    pub(crate) fn center(&self) -> Point2<f64> {
+        self.mid
+    }
+
+    /// The semi-axes $(a, b)$.
+    #[inline]
+    pub(crate) fn semi_axes(&self) -> (f64, f64) {
+        (self.a, self.b)
+    }
+
+    /// The position $X = P(t) - m$ about the centre and the tangent $Y = P'(t)$ at the
+    /// parameter with hyperbolic cosine `ch` and sine `sh`: then
+    /// $P(t + u) = m + X\cosh u + Y\sinh u$ for every $u$, since $P$ is linear in
+    /// $(\cosh t, \sinh t)$.
+    #[inline]
+    pub(crate) fn frame(&self, ch: f64, sh: f64) -> (Vector2<f64>, Vector2<f64>) {
+        let x = self.axis * (self.side * self.a);
+        let y = Vector2::new(-self.axis.y, self.axis.x) * self.b;
+        (x * ch + y * sh, x * sh + y * ch)
+    }
 }
 
 impl Constraint {

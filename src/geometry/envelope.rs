@@ -17,9 +17,6 @@ use nalgebra::{Point2, Vector2};
 use super::constraint::Constraint;
 use super::polygon::{ConvexPolygon, cross};
 
-/// Deepest bisection of one curved piece (2⁴⁰ chords): a guard, never reached in practice.
-const MAX_DEPTH: u32 = 40;
-
 /// A reusable lower envelope about one centre.
 ///
 /// Breakpoints are kept both as angles (for ordering) and as unit directions (for every
@@ -49,6 +46,8 @@ pub(crate) struct Envelope {
     scratch_owner: Vec<usize>,
     scratch_radius: Vec<f64>,
     edits: Vec<Edit>,
+    /// The curved pieces' sampling plans, between the passes of [`polygon`](Self::polygon).
+    plans: Vec<ArcPlan>,
 }
 
 #[inline]
@@ -353,112 +352,149 @@ impl Envelope {
     /// Writes the boundary, counter-clockwise, into `out`: exact breakpoints, and curved
     /// pieces sampled so that no chord is farther than `tolerance` from its arc. Returns
     /// `false` (with `out` incomplete) if that would take more than `budget` vertices: the
-    /// work is bounded by the budget whatever the tolerance.
+    /// count is known before any vertex is written, so the work is bounded by the budget
+    /// whatever the tolerance.
+    ///
+    /// Two passes: the first plans every curved piece (its chord count in closed form, see
+    /// [`ArcPlan`]) and counts the vertices, the second reserves them at once and writes
+    /// them.
     pub(crate) fn polygon(
-        &self,
+        &mut self,
         tolerance: f64,
         budget: usize,
         out: &mut Vec<Point2<f64>>,
     ) -> bool {
         out.clear();
-        // Refinement stops once the budget is exceeded, which the caller then learns.
-        let cap = budget.saturating_add(1);
+        self.plans.clear();
+        let m = self.theta.len();
+        // Counted in f64: a tiny tolerance may ask for more vertices than `usize` holds.
+        let mut total = (m + if self.closed { 0 } else { 2 }) as f64;
+        for k in 0..m {
+            if let Some(branch) = self.constraints[self.owner[k]].branch() {
+                let (start, end) = self.piece_ends(k);
+                // A piece wider than a quarter-turn about the centre may need more chords
+                // than the sagitta asks, so that each spans less than a quarter-turn and the
+                // polygon stays a polar graph (narrower pieces satisfy it by construction:
+                // the points of a piece are in angular order). The count is then rounded up
+                // to a multiple of the fewest that do, whose chords the finer ones
+                // subdivide: the rule holds, and the count still grows as the tolerance
+                // shrinks.
+                let wide = self.piece_end_angle(k) - self.theta[k] >= 0.5 * PI - 1e-6;
+                let first = self.plans.len();
+                ArcPlan::plan_piece(branch, &start, &end, tolerance, k, &mut self.plans);
+                for j in first..self.plans.len() {
+                    let mut plan = self.plans[j];
+                    if wide {
+                        let (p, q) = (plan.start(branch, &start), self.plan_end(j, branch, &end));
+                        let fewest = self.quarter_turn_chords(branch, &plan, &p, &q, out);
+                        plan.chords = fewest * (plan.chords / fewest).ceil();
+                        self.plans[j] = plan;
+                    }
+                    // The segment's interior points, and its end unless it is the piece's.
+                    total += plan.chords - 1.0 + if j + 1 < self.plans.len() { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        if !(total <= budget as f64) {
+            return false;
+        }
+        out.clear();
+        out.reserve(total as usize);
         if !self.closed {
             out.push(self.center);
         }
-        let m = self.theta.len();
+        // Repeats (pieces of zero length, a centre at a region vertex) are dropped as they
+        // come. Only breakpoints can repeat: the points of an arc are apart by at least its
+        // shortest chord, |P(t + Δ) − P(t)| = 2 sinh(Δ/2) |P'(t + Δ/2)| ≥ |Δ| D_min, which
+        // only a degenerate arc brings near the threshold (then every point is checked).
+        let scale = 1e-13 * self.max_radius();
+        let scale2 = scale * scale;
+        let push_new = |out: &mut Vec<Point2<f64>>, p: Point2<f64>| {
+            if out.last().is_none_or(|q| (p - q).norm_squared() > scale2) {
+                out.push(p);
+            }
+        };
+        let mut check_all = false;
+        let mut plans = self.plans.iter().peekable();
         for k in 0..m {
-            let start = self.point_at(&self.dirs[k], self.radius[k]);
-            out.push(start);
+            push_new(out, self.point_at(&self.dirs[k], self.radius[k]));
             if let Some(branch) = self.constraints[self.owner[k]].branch() {
-                let end = if k + 1 < m {
-                    self.point_at(&self.dirs[k + 1], self.radius[k + 1])
-                } else {
-                    self.point_at(&self.end_dir, self.end_radius)
-                };
-                let (s0, s1) = (branch.sinh_parameter(&start), branch.sinh_parameter(&end));
-                let (c0, c1) = ((1.0 + s0 * s0).sqrt(), (1.0 + s1 * s1).sqrt());
-                let ends = ((c0, s0, start), (c1, s1, end));
-                self.sample(
-                    branch,
-                    ends,
-                    cosh_half_width(c0, s0, c1, s1),
-                    tolerance,
-                    (0, cap),
-                    out,
-                );
-                if out.len() > budget {
-                    return false;
+                while let Some(plan) = plans.next_if(|p| p.piece == k) {
+                    if !plan.first {
+                        // The cut between two segments, on the curve.
+                        push_new(out, branch.point_from(plan.c0, plan.s0));
+                    }
+                    plan.push_points(branch, out);
+                    check_all = check_all || !plan.points_apart(4.0 * scale);
                 }
             }
         }
         if !self.closed {
-            out.push(self.point_at(&self.end_dir, self.end_radius));
+            push_new(out, self.point_at(&self.end_dir, self.end_radius));
         }
-        // Drop repeats (pieces of zero length, a centre at a region vertex).
-        let scale = 1e-13 * self.max_radius();
-        out.dedup_by(|a, b| (*a - *b).norm() <= scale);
-        while out.len() > 1 && (out[0] - out[out.len() - 1]).norm() <= scale {
+        if check_all {
+            out.dedup_by(|a, b| (*a - *b).norm_squared() <= scale2);
+        }
+        while out.len() > 1 && (out[0] - out[out.len() - 1]).norm_squared() <= scale2 {
             out.pop();
         }
         out.len() <= budget
     }
 
-    /// Appends the interior sample points of the arc between two points of `branch` (ends
-    /// excluded), each given as $(\cosh t, \sinh t, p)$; `cosh_half` is $\cosh((t_1-t_0)/2)$.
-    ///
-    /// The mid-parameter point needs no exponential: $\cosh t_m = (\cosh t_0 + \cosh t_1) /
-    /// (2\cosh\frac{t_1-t_0}{2})$, likewise for $\sinh$, and the halves' $\cosh$ of half
-    /// their width is $\sqrt{(1 + \cosh\frac{t_1-t_0}{2})/2}$.
-    ///
-    /// Stops refining once `out` holds `budget` points (the caller checks the count).
-    #[allow(clippy::type_complexity)]
-    fn sample(
+    /// The exact end points of piece `k`.
+    fn piece_ends(&self, k: usize) -> (Point2<f64>, Point2<f64>) {
+        let start = self.point_at(&self.dirs[k], self.radius[k]);
+        let end = if k + 1 < self.theta.len() {
+            self.point_at(&self.dirs[k + 1], self.radius[k + 1])
+        } else {
+            self.point_at(&self.end_dir, self.end_radius)
+        };
+        (start, end)
+    }
+
+    /// The angle where piece `k` ends.
+    fn piece_end_angle(&self, k: usize) -> f64 {
+        self.theta.get(k + 1).copied().unwrap_or(self.end)
+    }
+
+    /// Where segment `j` of the plans ends: the next segment's start, or the piece's end.
+    fn plan_end(
+        &self,
+        j: usize,
+        branch: &super::constraint::Branch,
+        end: &Point2<f64>,
+    ) -> Point2<f64> {
+        match self.plans.get(j + 1) {
+            Some(next) if next.piece == self.plans[j].piece => next.start(branch, end),
+            _ => *end,
+        }
+    }
+
+    /// The fewest chords, a power of two, of `plan`'s arc from `start` to `end` that each
+    /// span less than a quarter-turn about the centre (`scratch` holds the trial points).
+    fn quarter_turn_chords(
         &self,
         branch: &super::constraint::Branch,
-        ((c0, s0, p0), (c1, s1, p1)): ((f64, f64, Point2<f64>), (f64, f64, Point2<f64>)),
-        cosh_half: f64,
-        tolerance: f64,
-        (depth, budget): (u32, usize),
-        out: &mut Vec<Point2<f64>>,
-    ) {
-        let k = 0.5 / cosh_half;
-        let (cm, sm) = ((c0 + c1) * k, (s0 + s1) * k);
-        let pm = branch.point_from(cm, sm);
-        let chord = p1 - p0;
-        let len2 = chord.norm_squared();
-        // The sagitta |chord × (pm − p0)| / |chord| against the tolerance, squared.
-        let flat = if len2 > 0.0 {
-            cross(&chord, &(pm - p0)).powi(2) <= tolerance * tolerance * len2
-        } else {
-            (pm - p0).norm_squared() <= tolerance * tolerance
-        };
-        // Keep each chord well under a half-turn about the centre so the polygon stays a
-        // polar graph.
-        let (u0, u1) = (p0 - self.center, p1 - self.center);
-        let narrow = u0.dot(&u1) > 0.0;
-        if (flat && narrow) || depth >= MAX_DEPTH || out.len() >= budget {
-            return;
+        plan: &ArcPlan,
+        start: &Point2<f64>,
+        end: &Point2<f64>,
+        scratch: &mut Vec<Point2<f64>>,
+    ) -> f64 {
+        let c = self.center;
+        let turns = |p: &Point2<f64>, q: &Point2<f64>| (p - c).dot(&(q - c)) > 0.0;
+        let mut trial = *plan;
+        trial.chords = 1.0;
+        for _ in 0..MAX_DOUBLINGS {
+            scratch.clear();
+            scratch.push(*start);
+            trial.push_points(branch, scratch);
+            scratch.push(*end);
+            if scratch.windows(2).all(|w| turns(&w[0], &w[1])) {
+                break;
+            }
+            trial.chords *= 2.0;
         }
-        let cosh_quarter = (0.5 * (1.0 + cosh_half)).sqrt();
-        let m = (cm, sm, pm);
-        self.sample(
-            branch,
-            ((c0, s0, p0), m),
-            cosh_quarter,
-            tolerance,
-            (depth + 1, budget),
-            out,
-        );
-        out.push(pm);
-        self.sample(
-            branch,
-            (m, (c1, s1, p1)),
-            cosh_quarter,
-            tolerance,
-            (depth + 1, budget),
-            out,
-        )
+        trial.chords
     }
 
     /// The envelope radius along angle `theta` (for tests).
@@ -472,19 +508,245 @@ impl Envelope {
     }
 }
 
-/// $\cosh\frac{t_1 - t_0}{2}$ from $\cosh t_k = c_k$, $\sinh t_k = s_k$, without a
-/// logarithm or an exponential, and without cancellation:
-/// $\cosh(t_1 - t_0) - 1 = (s_1 - s_0)^2 / (1 + \cosh(t_0 + t_1))$, where
-/// $\cosh(t_0 + t_1) = c_0 c_1 + s_0 s_1$, which for $s_0 s_1 < 0$ is evaluated as
-/// $(1 + s_0^2 + s_1^2) / (c_0 c_1 - s_0 s_1)$.
-fn cosh_half_width(c0: f64, s0: f64, c1: f64, s1: f64) -> f64 {
-    let cosh_sum = if s0 * s1 >= 0.0 {
-        c0 * c1 + s0 * s1
-    } else {
-        (1.0 + s0 * s0 + s1 * s1) / (c0 * c1 - s0 * s1)
-    };
-    let d = s1 - s0;
-    (1.0 + 0.5 * d * d / (1.0 + cosh_sum)).sqrt()
+/// Chords per anchor: the points between two anchors come from one table of
+/// $(\cosh j\Delta, \sinh j\Delta)$, $j \le$ `BLOCK`, each within a few ulps.
+const BLOCK: usize = 32;
+
+/// The most bands of a hyperbola's speed an arc is cut into ($D$ up to $2^{64} b$), a guard.
+const MAX_BANDS: f64 = 64.0;
+
+/// Most doublings of a wide piece's chord count (see [`Envelope::polygon`]): a guard.
+const MAX_DOUBLINGS: u32 = 40;
+
+/// The chord count is planned for a tolerance a relative 1e-6 under the requested one, so
+/// that the rounding of the parameters cannot push a sagitta over it.
+const TOLERANCE_MARGIN: f64 = 1.0 - 1e-6;
+
+/// How one curved piece is sampled: `chords` chords of equal width in the hyperbola's
+/// parameter $t$, from the start point's $(\cosh t_0, \sinh t_0)$.
+///
+/// On $P(t) = m + (a\cosh t)\thinspace e_1 + (b\sinh t)\thinspace e_2$ the chord from
+/// $t - h$ to $t + h$ has its midpoint at $m + \cosh h\thinspace(P(t) - m)$ and its
+/// direction along $P'(t)$, so its sagitta (the distance from it of $P(t)$, the arc's
+/// farthest point) is exactly
+/// $$s(t, h) = (\cosh h - 1)\thinspace\frac{ab}{D(t)},\qquad D(t) = |P'(t)| =
+/// \sqrt{b^2 + (a^2 + b^2)\sinh^2 t},$$
+/// largest where $|t|$ is smallest. Over the arc $D \ge D_{\min}$, its value at the arc's
+/// smallest $|\sinh t|$ (0 when the arc holds $t = 0$), so every chord of half-width at
+/// most $h^* = \operatorname{arcosh}(1 + g)$, $g = \varepsilon D_{\min}/(ab)$, has sagitta
+/// at most $\varepsilon$: an arc of parameter width $W$ takes $\lceil W / 2h^* \rceil$
+/// equal chords.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ArcPlan {
+    c0: f64,
+    s0: f64,
+    /// The signed parameter width of the arc, $t_1 - t_0$.
+    width: f64,
+    /// The smallest speed $D_{\min} = \min |P'(t)|$ over the arc.
+    d_min: f64,
+    /// The envelope piece the arc belongs to.
+    piece: usize,
+    /// Whether it is the piece's first segment (which starts at the piece's breakpoint).
+    first: bool,
+    /// The number of chords, at least 1 (a float: a tiny tolerance may ask for more than
+    /// `usize` holds, which the budget check then refuses).
+    chords: f64,
+}
+
+impl ArcPlan {
+    /// Plans the arc of `branch` from `p0` to `p1` (piece `piece`) at chord tolerance
+    /// `tolerance`, appending one plan per segment to `plans`.
+    ///
+    /// The arc is cut where its speed $D$ crosses $2^k b$ ($b = D(0)$), at
+    /// $\sinh t = \pm b\sqrt{(4^k - 1)/(a^2 + b^2)}$, so that $D$ varies by at most a factor
+    /// two on each segment and the chords there are at most $\sqrt 2$ times as many as the
+    /// sagitta needs. The cuts depend on the hyperbola only, not on the tolerance.
+    pub(crate) fn plan_piece(
+        branch: &super::constraint::Branch,
+        p0: &Point2<f64>,
+        p1: &Point2<f64>,
+        tolerance: f64,
+        piece: usize,
+        plans: &mut Vec<ArcPlan>,
+    ) {
+        let (s0, s1) = (branch.sinh_parameter(p0), branch.sinh_parameter(p1));
+        let (a, b) = branch.semi_axes();
+        let unit = b / (a * a + b * b).sqrt();
+        // The band of |sinh t|: the k with D in [2^k b, 2^(k+1) b).
+        let band = |s: f64| {
+            let r = s / unit;
+            (0.5 * (1.0 + r * r).log2()).floor().clamp(0.0, MAX_BANDS)
+        };
+        let cut = |k: f64| unit * (4.0_f64.powf(k) - 1.0).sqrt();
+        let (k0, k1) = (band(s0), band(s1));
+        let mut from = s0;
+        let start = plans.len();
+        let mut push = |to: f64| {
+            plans.push(ArcPlan::new(branch, from, to, tolerance, piece));
+            from = to;
+        };
+        // Inward from s0 to band 0 (or to s1's band, on s1's side), then outward to s1.
+        let down_to = if s0 * s1 > 0.0 { k1 } else { 0.0 };
+        let mut k = k0;
+        while k > down_to {
+            push(cut(k).copysign(s0));
+            k -= 1.0;
+        }
+        let mut k = if s0 * s1 > 0.0 { k0 } else { 0.0 };
+        while k < k1 {
+            k += 1.0;
+            push(cut(k).copysign(s1));
+        }
+        push(s1);
+        plans[start].first = true;
+    }
+
+    /// The plan for the arc of `branch` between the points of parameter sinh `s0` and `s1`.
+    fn new(
+        branch: &super::constraint::Branch,
+        s0: f64,
+        s1: f64,
+        tolerance: f64,
+        piece: usize,
+    ) -> Self {
+        let (c0, c1) = ((1.0 + s0 * s0).sqrt(), (1.0 + s1 * s1).sqrt());
+        // sinh(t1 − t0), without cancellation: for ends on one side of t = 0,
+        // s1 c0 − s0 c1 = (s1 − s0)(s1 + s0) / (s1 c0 + s0 c1).
+        let sinh_width = if s0 * s1 > 0.0 {
+            (s1 - s0) * (s1 + s0) / (s1 * c0 + s0 * c1)
+        } else {
+            s1 * c0 - s0 * c1
+        };
+        let width = sinh_width.asinh();
+        let (a, b) = branch.semi_axes();
+        let sigma = if s0 * s1 <= 0.0 {
+            0.0
+        } else {
+            s0.abs().min(s1.abs())
+        };
+        let d_min = (b * b + (a * a + b * b) * sigma * sigma).sqrt();
+        let g = TOLERANCE_MARGIN * tolerance * d_min / (a * b);
+        // arcosh(1 + g) = ln(1 + g + √(g(2 + g))), accurate for small g.
+        let h = (g + (g * (2.0 + g)).sqrt()).ln_1p();
+        let chords = (width.abs() / (2.0 * h)).ceil();
+        // NaN (a zero-width arc, 0/0) or 0: one chord.
+        let chords = if chords >= 1.0 { chords } else { 1.0 };
+        Self {
+            c0,
+            s0,
+            width,
+            d_min,
+            chords,
+            piece,
+            first: false,
+        }
+    }
+
+    /// The segment's start: `breakpoint` for a piece's first segment, else its cut.
+    fn start(&self, branch: &super::constraint::Branch, breakpoint: &Point2<f64>) -> Point2<f64> {
+        if self.first {
+            *breakpoint
+        } else {
+            branch.point_from(self.c0, self.s0)
+        }
+    }
+
+    /// Whether consecutive points are farther apart than `gap`: every chord is at least
+    /// $|\Delta| D_{\min}$ long ($2\sinh(\Delta/2) D(t) \ge |\Delta| D_{\min}$).
+    fn points_apart(&self, gap: f64) -> bool {
+        self.chords < 2.0 || (self.width / self.chords).abs() * self.d_min > gap
+    }
+
+    /// The vertices of the arc of `branch` from `p0` to `p1`, ends included, as
+    /// [`Envelope::polygon`] writes them (without its removal of repeats), and the number of
+    /// segments.
+    #[cfg(test)]
+    pub(crate) fn sample(
+        branch: &super::constraint::Branch,
+        p0: &Point2<f64>,
+        p1: &Point2<f64>,
+        tolerance: f64,
+    ) -> (Vec<Point2<f64>>, usize) {
+        let mut plans = Vec::new();
+        Self::plan_piece(branch, p0, p1, tolerance, 0, &mut plans);
+        let mut out = vec![*p0];
+        for plan in &plans {
+            if !plan.first {
+                out.push(branch.point_from(plan.c0, plan.s0));
+            }
+            plan.push_points(branch, &mut out);
+        }
+        out.push(*p1);
+        (out, plans.len())
+    }
+
+    /// Appends the interior points, at $t_0 + k\Delta$ for $k = 1, \dots,$ `chords` − 1.
+    ///
+    /// Every `BLOCK` points an anchor, $(\cosh, \sinh)$ of $t_0 + k\Delta$, is computed
+    /// afresh as $(\cosh t_0, \sinh t_0)$ turned by $k\Delta$ (one `exp_m1`); the points
+    /// after it are $m + X\cosh j\Delta + Y\sinh j\Delta$ with the anchor's
+    /// [`frame`](super::constraint::Branch::frame) $(X, Y)$ and one table of
+    /// $(\cosh j\Delta, \sinh j\Delta)$: two multiply-adds per coordinate, no square root,
+    /// and no rounding carried from block to block.
+    pub(crate) fn push_points(
+        &self,
+        branch: &super::constraint::Branch,
+        out: &mut Vec<Point2<f64>>,
+    ) {
+        let n = self.chords as usize;
+        if n < 2 {
+            return;
+        }
+        let step = self.width / self.chords;
+        let len = BLOCK.min(n - 1);
+        // The table by doubling: entries f+1..2f are entries 1..f turned by f·Δ (each
+        // entry a handful of roundings from the exact one).
+        let mut ch = [1.0; BLOCK + 1];
+        let mut sh = [0.0; BLOCK + 1];
+        (ch[1], sh[1]) = cosh_sinh(step);
+        let mut filled = 1;
+        while filled < len {
+            let (cf, sf) = (ch[filled], sh[filled]);
+            let upto = (2 * filled).min(len);
+            for j in filled + 1..=upto {
+                let i = j - filled;
+                ch[j] = ch[i] * cf + sh[i] * sf;
+                sh[j] = sh[i] * cf + ch[i] * sf;
+            }
+            filled = upto;
+        }
+        let mid = branch.center();
+        let mut k = 0;
+        while k + 1 < n {
+            let (ca, sa) = if k == 0 {
+                (self.c0, self.s0)
+            } else {
+                let (cu, su) = cosh_sinh(k as f64 * step);
+                (self.c0 * cu + self.s0 * su, self.s0 * cu + self.c0 * su)
+            };
+            let (x, y) = branch.frame(ca, sa);
+            let count = BLOCK.min(n - 1 - k);
+            out.extend(
+                ch[1..=count]
+                    .iter()
+                    .zip(&sh[1..=count])
+                    .map(|(&c, &s)| mid + x * c + y * s),
+            );
+            k += count;
+        }
+    }
+}
+
+/// $(\cosh u, \sinh u)$ from one `exp_m1`, accurate near $u = 0$: with $e = e^{|u|} - 1$,
+/// $\sinh|u| = e(e + 2) / (2(e + 1))$ and $\cosh|u| = (e + 1) - \sinh|u|$ (no
+/// cancellation: $\sinh|u| \le e^{|u|}/2$).
+fn cosh_sinh(u: f64) -> (f64, f64) {
+    let e = u.abs().exp_m1();
+    if !e.is_finite() {
+        return (u.cosh(), u.sinh());
+    }
+    let s = 0.5 * e * (e + 2.0) / (e + 1.0);
+    ((e + 1.0) - s, s.copysign(u))
 }
 
 /// The pieces being built by [`Envelope::splice`].
@@ -556,36 +818,16 @@ mod tests {
         env.reset(&region, c, 1e-12);
         env.insert(Constraint::dual(&c, 0.2, &Point2::new(3.0, 2.0), 0.3).unwrap());
         let mut out = Vec::new();
-        assert!(env.polygon(1e-3, usize::MAX, &mut out));
+        assert!(env.polygon(1e-4, usize::MAX, &mut out));
         let needed = out.len();
         assert!(needed > 20);
-        assert!(env.polygon(1e-3, needed, &mut out));
-        assert!(!env.polygon(1e-3, needed / 2, &mut out));
-        // The pending levels of the recursion (at most `MAX_DEPTH`) may each add one point.
-        assert!(out.len() <= needed / 2 + 1 + MAX_DEPTH as usize);
+        assert!(env.polygon(1e-4, needed, &mut out));
+        assert!(!env.polygon(1e-4, needed / 2, &mut out));
+        // The count is known before any vertex is written.
+        assert!(out.len() <= needed / 2);
         // A tolerance of 1e-300 would need some 10^150 vertices: stopped at the budget.
         assert!(!env.polygon(1e-300, 1000, &mut out));
-        assert!(out.len() <= 1001 + MAX_DEPTH as usize);
-    }
-
-    #[test]
-    fn cosh_half_width_matches_the_closed_form() {
-        for (t0, t1) in [
-            (0.0, 0.5),
-            (-2.0, 3.0),
-            (4.0, 4.000001),
-            (-6.0, -5.5),
-            (-1e-3, 1e-3),
-        ] {
-            let f = |t: f64| (t.cosh(), t.sinh());
-            let ((c0, s0), (c1, s1)) = (f(t0), f(t1));
-            let want = (0.5 * (t1 - t0)).cosh();
-            let got = cosh_half_width(c0, s0, c1, s1);
-            assert!(
-                (got - want).abs() <= 1e-14 * want,
-                "{t0} {t1}: {got} vs {want}"
-            );
-        }
+        assert!(out.len() <= 1000);
     }
 
     #[test]
@@ -609,6 +851,126 @@ mod tests {
             let u = p - c;
             let rho = env.radius_at(u.y.atan2(u.x));
             assert!((u.norm() - rho).abs() < 1e-9, "{} vs {rho}", u.norm());
+        }
+    }
+
+    /// An independent frame of the hyperbola $|q - c_j| - |q - c_i| = \pm 2a$ of two disks:
+    /// centre, unit axis towards $c_j$, unit normal, $a$, $b$, and the sign of the branch.
+    struct Frame {
+        mid: Point2<f64>,
+        axis: Vector2<f64>,
+        normal: Vector2<f64>,
+        a: f64,
+        b: f64,
+        side: f64,
+    }
+
+    impl Frame {
+        fn new(ci: &Point2<f64>, cj: &Point2<f64>, a: f64, side: f64) -> Self {
+            let d = cj - ci;
+            let half = 0.5 * d.norm();
+            let axis = d / d.norm();
+            Self {
+                mid: ci + d * 0.5,
+                axis,
+                normal: Vector2::new(-axis.y, axis.x),
+                a,
+                b: ((half - a) * (half + a)).sqrt(),
+                side,
+            }
+        }
+
+        fn point(&self, t: f64) -> Point2<f64> {
+            self.mid
+                + self.axis * (self.side * self.a * t.cosh())
+                + self.normal * (self.b * t.sinh())
+        }
+
+        fn parameter(&self, q: &Point2<f64>) -> f64 {
+            ((q - self.mid).dot(&self.normal) / self.b).asinh()
+        }
+
+        /// The largest distance from the arc between parameters `u` and `v` to its chord,
+        /// over 16 points of the arc and its mid-parameter point (the farthest one).
+        fn sagitta(&self, u: f64, v: f64) -> f64 {
+            let (p, q) = (self.point(u), self.point(v));
+            let e = (q - p) / (q - p).norm();
+            (0..=16)
+                .map(|k| u + (v - u) * k as f64 / 16.0)
+                .chain([0.5 * (u + v)])
+                .map(|t| cross(&e, &(self.point(t) - p)).abs())
+                .fold(0.0, f64::max)
+        }
+
+        /// Chords of a reference bisection in the parameter: halve until the sagitta is
+        /// within `tol`.
+        fn bisection_chords(&self, u: f64, v: f64, tol: f64, depth: u32) -> usize {
+            let (p, q, m) = (self.point(u), self.point(v), self.point(0.5 * (u + v)));
+            let e = (q - p) / (q - p).norm();
+            if depth >= 30 || cross(&e, &(m - p)).abs() <= tol {
+                return 1;
+            }
+            let w = 0.5 * (u + v);
+            self.bisection_chords(u, w, tol, depth + 1)
+                + self.bisection_chords(w, v, tol, depth + 1)
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+        /// The sampler against an independent frame of the hyperbola: the vertices on it, every
+        /// chord's sagitta within the tolerance, and the count near the fewest possible.
+        #[test]
+        fn sampled_arcs_meet_the_tolerance_with_few_chords(
+            (xi, yi, xj, yj) in (-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64),
+            (ri, rj) in (0.0..0.5f64, 0.001..0.5f64),
+            dual in proptest::bool::ANY,
+            (t0, t1) in (-4.0..4.0f64, -4.0..4.0f64),
+            log_tol in -8.0..-2.0f64,
+        ) {
+            let (ci, cj) = (Point2::new(xi, yi), Point2::new(xj, yj));
+            let d = (cj - ci).norm();
+            proptest::prop_assume!(d > ri + rj + 1e-3 && (t1 - t0).abs() > 1e-9);
+            let (constraint, side) = if dual {
+                (Constraint::dual(&ci, ri, &cj, rj), 1.0)
+            } else {
+                (Constraint::guaranteed(&ci, ri, &cj, rj), -1.0)
+            };
+            let constraint = constraint.unwrap();
+            let branch = constraint.branch().unwrap();
+            let frame = Frame::new(&ci, &cj, 0.5 * (ri + rj), side);
+            let tol = 10f64.powf(log_tol);
+            let (p0, p1) = (frame.point(t0), frame.point(t1));
+            let (points, segments) = ArcPlan::sample(branch, &p0, &p1, tol);
+            let scale = 1.0 + (p0 - ci).norm().max((p1 - ci).norm());
+            let mut params = Vec::new();
+            for q in &points {
+                // On the hyperbola, to rounding.
+                let residual = (q - cj).norm() - (q - ci).norm() + side * (ri + rj);
+                proptest::prop_assert!(residual.abs() <= 1e-12 * scale, "off the curve by {residual:e}");
+                params.push(frame.parameter(q));
+            }
+            // In order along the arc, and every chord within the tolerance.
+            for w in params.windows(2) {
+                proptest::prop_assert!((w[1] - w[0]) * (t1 - t0) > 0.0);
+                let sagitta = frame.sagitta(w[0], w[1]);
+                proptest::prop_assert!(sagitta <= tol * (1.0 + 1e-9) + 1e-13 * scale, "sagitta {sagitta:e} > {tol:e}");
+            }
+            // Near the fewest: no more than 1.5 times a bisection's chords (plus one per cut
+            // between segments), and never fewer than the lower bound: no chord of the arc
+            // can be wider than the widest allowed where the curve is flattest.
+            let chords = points.len() - 1;
+            let bisection = frame.bisection_chords(t0, t1, tol, 0);
+            proptest::prop_assert!(
+                chords as f64 <= 1.5 * bisection as f64 + segments as f64,
+                "{chords} chords, bisection {bisection}"
+            );
+            let (a, b) = (frame.a, frame.b);
+            let s_max = t0.abs().max(t1.abs()).sinh();
+            let d_max = (b * b + (a * a + b * b) * s_max * s_max).sqrt();
+            let h_max = (1.0 + tol * d_max / (a * b)).acosh();
+            proptest::prop_assert!(chords as f64 >= ((t1 - t0).abs() / (2.0 * h_max)).floor());
         }
     }
 }

@@ -645,7 +645,7 @@ impl Partitioner {
     /// [`Error::InvalidParameter`] (naming the tolerance) if the cell would need more than
     /// [`MAX_CELL_VERTICES`] vertices.
     fn emit(
-        &self,
+        &mut self,
         kind: CellKind,
         gv_empty: bool,
         tolerance: f64,
@@ -653,8 +653,8 @@ impl Partitioner {
         cell: &mut Cell,
     ) -> Result<()> {
         let (env, empty) = match kind {
-            CellKind::DualGuaranteed => (&self.dgv, false),
-            _ => (&self.gv, gv_empty),
+            CellKind::DualGuaranteed => (&mut self.dgv, false),
+            _ => (&mut self.gv, gv_empty),
         };
         let vertices = cell.reset(kind, env.center());
         if !empty && !env.polygon(tolerance, MAX_CELL_VERTICES, vertices) {
