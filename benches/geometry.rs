@@ -173,7 +173,8 @@ fn power(c: &mut Criterion) {
     group.finish();
 }
 
-/// gV and dgV at the issue-15 tolerance, 10⁻⁶ (the scenario of [`partitions`]).
+/// gV and dgV at the issue-15 tolerance, 10⁻⁶ (the scenario of [`partitions`]): fresh cells,
+/// and into reused cells.
 fn fine_tolerance(c: &mut Criterion) {
     const FINE: f64 = 1e-6;
     let mut group = c.benchmark_group("partition_1e-6");
@@ -186,6 +187,22 @@ fn fine_tolerance(c: &mut Criterion) {
         });
         group.bench_with_input(BenchmarkId::new("dual_guaranteed", n), &n, |b, _| {
             b.iter(|| black_box(p.dual_guaranteed_cells(&region, &disks, FINE).expect("ok")))
+        });
+        // Into reused cells, as a planner partitions every step: no fresh pages to fault in.
+        let mut cells = Vec::new();
+        group.bench_with_input(BenchmarkId::new("guaranteed_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.guaranteed_cells_into(&region, &disks, FINE, &mut cells)
+                    .expect("ok");
+                black_box(&cells);
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("dual_guaranteed_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.dual_guaranteed_cells_into(&region, &disks, FINE, &mut cells)
+                    .expect("ok");
+                black_box(&cells);
+            })
         });
     }
     group.finish();

@@ -230,8 +230,8 @@ proptest! {
                 region().project(&p).unwrap()
             })
             .collect();
-        for i in 0..disks.len() {
-            for v in gv[i].vertices() {
+        for (i, cell) in gv.iter().enumerate() {
+            for v in cell.vertices() {
                 prop_assert!(in_exact_gv(&disks, i, v, 1e-9));
             }
         }

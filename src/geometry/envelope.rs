@@ -4,11 +4,12 @@
 //! The envelope is a list of angular pieces, each owned by one constraint. Inserting a
 //! constraint splits the pieces it undercuts at the exact crossing directions (closed form, see
 //! [`Constraint::crossing_directions`]) and reassigns the sub-pieces where it is lower, tested at their
-//! mid-angles. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled by
-//! bisection in the hyperbola's own parameter $t$: on $x = a\cosh t$, $y = b\sinh t$ the point
-//! of an arc farthest from its chord is the one at the mid-parameter, so the sagitta of each
-//! chord is computed exactly and kept at or below the tolerance. The mid-parameter points come
-//! from the ends by the addition formulas of $\cosh$ and $\sinh$ (one square root per level).
+//! mid-angles. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
+//! the hyperbola's own parameter $t$ ([`ArcPlan`]): on $x = a\cosh t$, $y = b\sinh t$ the
+//! sagitta of the chord over $[t - h, t + h]$ is exactly $(\cosh h - 1)\thinspace ab/|P'(t)|$, so the
+//! number of equal chords that keeps every sagitta at or below the tolerance follows in
+//! closed form; the points come from anchors and a table of $(\cosh j\Delta, \sinh j\Delta)$
+//! by the addition formulas (no square root per point).
 
 use std::f64::consts::{PI, TAU};
 
@@ -395,11 +396,16 @@ impl Envelope {
                 }
             }
         }
-        if !(total <= budget as f64) {
+        if total.is_nan() || total > budget as f64 {
             return false;
         }
         out.clear();
-        out.reserve(total as usize);
+        // With a quarter to spare, so that a reused cell whose count grows a little from call
+        // to call keeps its storage (untouched spare capacity costs no memory traffic).
+        let total = total as usize;
+        if out.capacity() < total {
+            out.reserve(total + total / 4);
+        }
         if !self.closed {
             out.push(self.center);
         }
@@ -572,6 +578,14 @@ impl ArcPlan {
         let (s0, s1) = (branch.sinh_parameter(p0), branch.sinh_parameter(p1));
         let (a, b) = branch.semi_axes();
         let unit = b / (a * a + b * b).sqrt();
+        // Most arcs stay in band 0 (D < 2b, |sinh t| < √3 unit): one segment, no logarithm.
+        let far = s0.abs().max(s1.abs());
+        if far * far < 3.0 * unit * unit {
+            let mut plan = ArcPlan::new(branch, s0, s1, tolerance, piece);
+            plan.first = true;
+            plans.push(plan);
+            return;
+        }
         // The band of |sinh t|: the k with D in [2^k b, 2^(k+1) b).
         let band = |s: f64| {
             let r = s / unit;
@@ -708,10 +722,18 @@ impl ArcPlan {
         while filled < len {
             let (cf, sf) = (ch[filled], sh[filled]);
             let upto = (2 * filled).min(len);
-            for j in filled + 1..=upto {
-                let i = j - filled;
-                ch[j] = ch[i] * cf + sh[i] * sf;
-                sh[j] = sh[i] * cf + ch[i] * sf;
+            // Sources and targets in separate slices, so the level vectorises.
+            let (ch_lo, ch_hi) = ch.split_at_mut(filled + 1);
+            let (sh_lo, sh_hi) = sh.split_at_mut(filled + 1);
+            let count = upto - filled;
+            for (((c, s), &ci), &si) in ch_hi[..count]
+                .iter_mut()
+                .zip(&mut sh_hi[..count])
+                .zip(&ch_lo[1..=count])
+                .zip(&sh_lo[1..=count])
+            {
+                *c = ci * cf + si * sf;
+                *s = si * cf + ci * sf;
             }
             filled = upto;
         }

@@ -20,8 +20,8 @@
 //! $c_i$ every boundary curve (region edge, bisector, hyperbola branch) has the form
 //! $\rho_k(\theta) = \kappa_k / (\omega\cdot v_k + \sigma_k)$, and the cell is
 //! $\rho \le \min_k \rho_k(\theta)$. Breakpoints are exact (closed-form crossing angles);
-//! hyperbolic pieces are sampled by bisection in the hyperbola's parameter until every
-//! chord's sagitta is at most `tolerance`. Because gV is convex, its chords lie inside it: the
+//! hyperbolic pieces are sampled in equal steps of the hyperbola's parameter, their number
+//! chosen in closed form so that every chord's sagitta is at most `tolerance`. Because gV is convex, its chords lie inside it: the
 //! computed gV is contained in the exact one. The curved pieces of dgV bound the convex sets it
 //! excludes, so its chords lie outside: the computed dgV contains the exact one. Both are
 //! within Hausdorff distance `tolerance` of the exact cells. With all radii zero every
@@ -786,6 +786,48 @@ impl Partitioner {
         tolerance: f64,
     ) -> Result<Vec<Cell>> {
         self.envelope_cells(region, disks, tolerance, Wanted::DGV)
+    }
+
+    /// The guaranteed Voronoi cells as [`guaranteed_cells`](Self::guaranteed_cells) computes
+    /// them, written into `out` (resized to the team), reusing the vertex storage of the
+    /// cells of the call before last: in steady state no cell allocates. On error `out` is
+    /// left as it was.
+    ///
+    /// ```
+    /// use coverage_control::geometry::{ConvexPolygon, Disk, Partitioner};
+    /// use nalgebra::Point2;
+    ///
+    /// let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 2.0))?;
+    /// let disks = [Disk::new(Point2::new(1.0, 1.0), 0.2)?, Disk::new(Point2::new(3.0, 1.0), 0.1)?];
+    /// let mut partitioner = Partitioner::new();
+    /// let mut cells = Vec::new();
+    /// for _ in 0..3 {
+    ///     partitioner.guaranteed_cells_into(&region, &disks, 1e-6, &mut cells)?;
+    /// }
+    /// assert_eq!(cells, partitioner.guaranteed_cells(&region, &disks, 1e-6)?);
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn guaranteed_cells_into(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        out: &mut Vec<Cell>,
+    ) -> Result<()> {
+        self.pair_into(region, disks, tolerance, Wanted::GV, out, &mut Vec::new())
+    }
+
+    /// The dual-guaranteed Voronoi cells as
+    /// [`dual_guaranteed_cells`](Self::dual_guaranteed_cells) computes them, written into
+    /// `out` as [`guaranteed_cells_into`](Self::guaranteed_cells_into) writes gV.
+    pub fn dual_guaranteed_cells_into(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        out: &mut Vec<Cell>,
+    ) -> Result<()> {
+        self.pair_into(region, disks, tolerance, Wanted::DGV, &mut Vec::new(), out)
     }
 
     /// gV and dgV cells of every robot from one neighbour search per robot, written into
