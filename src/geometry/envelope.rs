@@ -388,7 +388,7 @@ impl Envelope {
                     if wide {
                         let (p, q) = (plan.start(branch, &start), self.plan_end(j, branch, &end));
                         let fewest = self.quarter_turn_chords(branch, &plan, &p, &q, out);
-                        plan.chords = fewest * (plan.chords / fewest).ceil();
+                        plan.set_chords(fewest * (plan.chords / fewest).ceil());
                         self.plans[j] = plan;
                     }
                     // The segment's interior points, and its end unless it is the piece's.
@@ -518,7 +518,7 @@ impl Envelope {
 /// $(\cosh j\Delta, \sinh j\Delta)$, $j \le$ `BLOCK`, each within a few ulps.
 const BLOCK: usize = 32;
 
-/// The most bands of a hyperbola's speed an arc is cut into ($D$ up to $2^{64} b$), a guard.
+/// The most bands of a hyperbola's speed an arc is cut into ($D$ up to $4^{64} b$), a guard.
 const MAX_BANDS: f64 = 64.0;
 
 /// Most doublings of a wide piece's chord count (see [`Envelope::polygon`]): a guard.
@@ -544,12 +544,20 @@ const TOLERANCE_MARGIN: f64 = 1.0 - 1e-6;
 /// equal chords.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ArcPlan {
+    /// $(\cosh, \sinh)$ of the start and end parameters.
     c0: f64,
     s0: f64,
-    /// The signed parameter width of the arc, $t_1 - t_0$.
+    c1: f64,
+    s1: f64,
+    /// The signed parameter width of the arc, $t_1 - t_0$ (NaN until needed: an arc of one
+    /// chord is planned without it).
     width: f64,
+    /// $\cosh\frac{t_1 - t_0}{2}$.
+    cosh_half: f64,
     /// The smallest speed $D_{\min} = \min |P'(t)|$ over the arc.
     d_min: f64,
+    /// A lower bound on every chord's length (for two or more chords).
+    min_chord: f64,
     /// The envelope piece the arc belongs to.
     piece: usize,
     /// Whether it is the piece's first segment (which starts at the piece's breakpoint).
@@ -563,10 +571,13 @@ impl ArcPlan {
     /// Plans the arc of `branch` from `p0` to `p1` (piece `piece`) at chord tolerance
     /// `tolerance`, appending one plan per segment to `plans`.
     ///
-    /// The arc is cut where its speed $D$ crosses $2^k b$ ($b = D(0)$), at
-    /// $\sinh t = \pm b\sqrt{(4^k - 1)/(a^2 + b^2)}$, so that $D$ varies by at most a factor
-    /// two on each segment and the chords there are at most $\sqrt 2$ times as many as the
-    /// sagitta needs. The cuts depend on the hyperbola only, not on the tolerance.
+    /// The arc is cut where its speed $D$ crosses $4^k b$ ($b = D(0)$), at
+    /// $\sinh t = \pm b\sqrt{(16^k - 1)/(a^2 + b^2)}$, so that $D$ varies by at most a
+    /// factor four on each segment and the chords there are at most twice as many as the
+    /// sagitta needs ($h^*$ grows as $\sqrt D$). The cuts depend on the hyperbola only, not on
+    /// the tolerance, so each segment's count, and the area error, only grow as the
+    /// tolerance shrinks; a factor two would save 3 % of the vertices at 1e-6 and cost 6 %
+    /// at coarse tolerances, where the cuts themselves are most of the vertices.
     pub(crate) fn plan_piece(
         branch: &super::constraint::Branch,
         p0: &Point2<f64>,
@@ -578,20 +589,20 @@ impl ArcPlan {
         let (s0, s1) = (branch.sinh_parameter(p0), branch.sinh_parameter(p1));
         let (a, b) = branch.semi_axes();
         let unit = b / (a * a + b * b).sqrt();
-        // Most arcs stay in band 0 (D < 2b, |sinh t| < √3 unit): one segment, no logarithm.
+        // Most arcs stay in band 0 (D < 4b, |sinh t| < √15 unit): one segment, no logarithm.
         let far = s0.abs().max(s1.abs());
-        if far * far < 3.0 * unit * unit {
+        if far * far < 15.0 * unit * unit {
             let mut plan = ArcPlan::new(branch, s0, s1, tolerance, piece);
             plan.first = true;
             plans.push(plan);
             return;
         }
-        // The band of |sinh t|: the k with D in [2^k b, 2^(k+1) b).
+        // The band of |sinh t|: the k with D in [4^k b, 4^(k+1) b).
         let band = |s: f64| {
             let r = s / unit;
-            (0.5 * (1.0 + r * r).log2()).floor().clamp(0.0, MAX_BANDS)
+            (0.25 * (1.0 + r * r).log2()).floor().clamp(0.0, MAX_BANDS)
         };
-        let cut = |k: f64| unit * (4.0_f64.powf(k) - 1.0).sqrt();
+        let cut = |k: f64| unit * (16.0_f64.powf(k) - 1.0).sqrt();
         let (k0, k1) = (band(s0), band(s1));
         let mut from = s0;
         let start = plans.len();
@@ -624,14 +635,6 @@ impl ArcPlan {
         piece: usize,
     ) -> Self {
         let (c0, c1) = ((1.0 + s0 * s0).sqrt(), (1.0 + s1 * s1).sqrt());
-        // sinh(t1 − t0), without cancellation: for ends on one side of t = 0,
-        // s1 c0 − s0 c1 = (s1 − s0)(s1 + s0) / (s1 c0 + s0 c1).
-        let sinh_width = if s0 * s1 > 0.0 {
-            (s1 - s0) * (s1 + s0) / (s1 * c0 + s0 * c1)
-        } else {
-            s1 * c0 - s0 * c1
-        };
-        let width = sinh_width.asinh();
         let (a, b) = branch.semi_axes();
         let sigma = if s0 * s1 <= 0.0 {
             0.0
@@ -640,20 +643,71 @@ impl ArcPlan {
         };
         let d_min = (b * b + (a * a + b * b) * sigma * sigma).sqrt();
         let g = TOLERANCE_MARGIN * tolerance * d_min / (a * b);
-        // arcosh(1 + g) = ln(1 + g + √(g(2 + g))), accurate for small g.
-        let h = (g + (g * (2.0 + g)).sqrt()).ln_1p();
-        let chords = (width.abs() / (2.0 * h)).ceil();
-        // NaN (a zero-width arc, 0/0) or 0: one chord.
-        let chords = if chords >= 1.0 { chords } else { 1.0 };
-        Self {
+        let mut plan = Self {
             c0,
             s0,
-            width,
+            c1,
+            s1,
+            width: f64::NAN,
+            cosh_half: 1.0,
             d_min,
-            chords,
+            min_chord: 0.0,
+            chords: 1.0,
             piece,
             first: false,
+        };
+        // One chord (no interior point) iff cosh(W/2) − 1 ≤ g: decided without a logarithm,
+        // from cosh(W/2) = √(1 + (s1 − s0)² / (2 (1 + cosh(t0 + t1)))), where
+        // cosh(t0 + t1) = c0 c1 + s0 s1, or (1 + s0² + s1²) / (c0 c1 − s0 s1) for s0 s1 < 0.
+        let cosh_sum = if s0 * s1 >= 0.0 {
+            c0 * c1 + s0 * s1
+        } else {
+            (1.0 + s0 * s0 + s1 * s1) / (c0 * c1 - s0 * s1)
+        };
+        let q = 0.5 * (s1 - s0) * (s1 - s0) / (1.0 + cosh_sum);
+        plan.cosh_half = (1.0 + q).sqrt();
+        let e1 = q / (plan.cosh_half + 1.0);
+        if e1 <= g {
+            return plan;
         }
+        // Two chords iff cosh(W/4) − 1 ≤ g, with cosh(W/4) = √(1 + e1/2), e1 = cosh(W/2) − 1;
+        // their midpoint then comes from the ends alone (see `push_points`).
+        let e2 = 0.5 * e1 / ((1.0 + 0.5 * e1).sqrt() + 1.0);
+        if e2 <= g {
+            plan.chords = 2.0;
+            // Each chord 2 sinh(W/4) D(t) ≥ 2 √(e2 (e2 + 2)) D_min long.
+            plan.min_chord = 2.0 * (e2 * (e2 + 2.0)).sqrt() * d_min;
+            return plan;
+        }
+        plan.width = plan.width();
+        // arcosh(1 + g) = ln(1 + g + √(g(2 + g))), accurate for small g.
+        let h = (g + (g * (2.0 + g)).sqrt()).ln_1p();
+        let chords = (plan.width.abs() / (2.0 * h)).ceil();
+        // NaN (a zero-width arc, 0/0) or 0: one chord.
+        plan.set_chords(if chords >= 1.0 { chords } else { 1.0 });
+        plan
+    }
+
+    /// Sets the number of chords (and the shortest chord's bound that goes with it).
+    fn set_chords(&mut self, chords: f64) {
+        self.chords = chords;
+        self.min_chord = (self.width() / chords).abs() * self.d_min;
+    }
+
+    /// The signed parameter width $t_1 - t_0$ (kept once computed).
+    fn width(&self) -> f64 {
+        if !self.width.is_nan() {
+            return self.width;
+        }
+        let (c0, s0, c1, s1) = (self.c0, self.s0, self.c1, self.s1);
+        // sinh(t1 − t0), without cancellation: for ends on one side of t = 0,
+        // s1 c0 − s0 c1 = (s1 − s0)(s1 + s0) / (s1 c0 + s0 c1).
+        let sinh_width = if s0 * s1 > 0.0 {
+            (s1 - s0) * (s1 + s0) / (s1 * c0 + s0 * c1)
+        } else {
+            s1 * c0 - s0 * c1
+        };
+        sinh_width.asinh()
     }
 
     /// The segment's start: `breakpoint` for a piece's first segment, else its cut.
@@ -668,7 +722,7 @@ impl ArcPlan {
     /// Whether consecutive points are farther apart than `gap`: every chord is at least
     /// $|\Delta| D_{\min}$ long ($2\sinh(\Delta/2) D(t) \ge |\Delta| D_{\min}$).
     fn points_apart(&self, gap: f64) -> bool {
-        self.chords < 2.0 || (self.width / self.chords).abs() * self.d_min > gap
+        self.chords < 2.0 || self.min_chord > gap
     }
 
     /// The vertices of the arc of `branch` from `p0` to `p1`, ends included, as
@@ -711,7 +765,14 @@ impl ArcPlan {
         if n < 2 {
             return;
         }
-        let step = self.width / self.chords;
+        if n == 2 && self.width.is_nan() {
+            // The mid-parameter point: cosh t_m = (cosh t0 + cosh t1) / (2 cosh((t1 − t0)/2)),
+            // and likewise sinh t_m.
+            let k = 0.5 / self.cosh_half;
+            out.push(branch.point_from((self.c0 + self.c1) * k, (self.s0 + self.s1) * k));
+            return;
+        }
+        let step = self.width() / self.chords;
         let len = BLOCK.min(n - 1);
         // The table by doubling: entries f+1..2f are entries 1..f turned by f·Δ (each
         // entry a handful of roundings from the exact one).

@@ -20,8 +20,9 @@
 //! $c_i$ every boundary curve (region edge, bisector, hyperbola branch) has the form
 //! $\rho_k(\theta) = \kappa_k / (\omega\cdot v_k + \sigma_k)$, and the cell is
 //! $\rho \le \min_k \rho_k(\theta)$. Breakpoints are exact (closed-form crossing angles);
-//! hyperbolic pieces are sampled in equal steps of the hyperbola's parameter, their number
-//! chosen in closed form so that every chord's sagitta is at most `tolerance`. Because gV is convex, its chords lie inside it: the
+//! hyperbolic pieces are sampled in equal steps of the hyperbola's parameter (on each of a few
+//! segments), their number chosen in closed form so that every chord's sagitta is at most
+//! `tolerance`. Because gV is convex, its chords lie inside it: the
 //! computed gV is contained in the exact one. The curved pieces of dgV bound the convex sets it
 //! excludes, so its chords lie outside: the computed dgV contains the exact one. Both are
 //! within Hausdorff distance `tolerance` of the exact cells. With all radii zero every
