@@ -74,6 +74,18 @@ fn in_exact_dgv(disks: &[Disk], i: usize, q: &Point2<f64>, slack: f64) -> bool {
     })
 }
 
+/// True positions inside the disks (and the region), one (radial share, angle) per disk.
+fn true_positions(disks: &[Disk], offsets: &[(f64, f64)]) -> Vec<Point2<f64>> {
+    disks
+        .iter()
+        .zip(offsets)
+        .map(|(d, &(s, a))| {
+            let p = d.center() + Vector2::new(a.cos(), a.sin()) * (s * d.radius());
+            region().project(&p).unwrap()
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -103,15 +115,7 @@ proptest! {
         let tol = 1e-3;
         let gv = guaranteed_cells(&region(), &disks, tol).unwrap();
         let dgv = dual_guaranteed_cells(&region(), &disks, tol).unwrap();
-        // True positions inside the disks (and the region).
-        let truth: Vec<_> = disks
-            .iter()
-            .zip(&offsets)
-            .map(|(d, &(s, a))| {
-                let p = d.center() + Vector2::new(a.cos(), a.sin()) * (s * d.radius());
-                region().project(&p).unwrap()
-            })
-            .collect();
+        let truth = true_positions(&disks, &offsets);
         prop_assume!(truth.iter().enumerate().all(|(i, a)| truth[i + 1..].iter().all(|b| (a - b).norm() > 1e-9)));
         for q in samples(30) {
             let nearest = (0..truth.len())
@@ -222,14 +226,7 @@ proptest! {
         let tol = 1e-6;
         let gv = guaranteed_cells(&region(), &disks, tol).unwrap();
         let dgv = dual_guaranteed_cells(&region(), &disks, tol).unwrap();
-        let truth: Vec<_> = disks
-            .iter()
-            .zip(&offsets)
-            .map(|(d, &(s, a))| {
-                let p = d.center() + Vector2::new(a.cos(), a.sin()) * (s * d.radius());
-                region().project(&p).unwrap()
-            })
-            .collect();
+        let truth = true_positions(&disks, &offsets);
         for (i, cell) in gv.iter().enumerate() {
             for v in cell.vertices() {
                 prop_assert!(in_exact_gv(&disks, i, v, 1e-9));
