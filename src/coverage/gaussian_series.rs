@@ -41,7 +41,7 @@ const MAX_NODES: usize = MAX_ORDER.div_ceil(2) + 2;
 
 /// Cells with $A + B = |o|\rho + \rho^2/2$ above this take another route: the series grows
 /// long and its terms (up to $e^{A+B}$) outgrow the result (down to $e^{-(A+B)}$).
-pub(crate) const SERIES_LIMIT: f64 = 1.0;
+const SERIES_LIMIT: f64 = 1.0;
 
 /// Nodes processed together: independent lanes, so the recursions overlap and vectorise.
 const LANES: usize = 4;
@@ -49,14 +49,12 @@ const LANES: usize = 4;
 /// One value per lane.
 type V = wide::f64x4;
 
-/// Constants of the series: 1/n; n − 1; and 1/(n!(n + j + 2)) and 1/(n + j + 2) for the
-/// three inner integrals $S_0, S_1, S_2$.
+/// Constants of the series: 1/n, 1/(n + 2) (the truncation's weight), and at step n the
+/// row (n − 1, 1/(n!(n + 2)), 1/(n!(n + 3)), 1/(n!(n + 4))) that the recursion for
+/// g_n = n! c_n and the sums $S_0, S_1, S_2$ use (one load a step).
 struct Inverses {
     inv: [f64; MAX_ORDER + 1],
-    pred: [f64; MAX_ORDER + 1],
-    factorial_shifted: [[f64; MAX_ORDER + 1]; 3],
-    shifted: [[f64; MAX_ORDER + 2]; 3],
-    /// (n − 1, then `factorial_shifted` for j = 0, 1, 2) at step n: one load a step.
+    tail_weight: [f64; MAX_ORDER + 2],
     steps: [[f64; 4]; MAX_ORDER + 1],
 }
 
@@ -64,32 +62,24 @@ struct Inverses {
 static INVERSES: Inverses = {
     let mut t = Inverses {
         inv: [0.0; MAX_ORDER + 1],
-        pred: [0.0; MAX_ORDER + 1],
-        factorial_shifted: [[0.0; MAX_ORDER + 1]; 3],
-        shifted: [[0.0; MAX_ORDER + 2]; 3],
+        tail_weight: [0.0; MAX_ORDER + 2],
         steps: [[0.0; 4]; MAX_ORDER + 1],
     };
     let mut n = 0;
     let mut inv_factorial = 1.0;
     while n <= MAX_ORDER + 1 {
-        let mut j = 0;
-        while j < 3 {
-            t.shifted[j][n] = 1.0 / (n + j + 2) as f64;
-            j += 1;
-        }
+        t.tail_weight[n] = 1.0 / (n + 2) as f64;
         if n <= MAX_ORDER {
             if n > 0 {
                 t.inv[n] = 1.0 / n as f64;
-                t.pred[n] = (n - 1) as f64;
+                t.steps[n][0] = (n - 1) as f64;
                 inv_factorial /= n as f64;
             }
             let mut j = 0;
             while j < 3 {
-                t.factorial_shifted[j][n] = inv_factorial / (n + j + 2) as f64;
-                t.steps[n][j + 1] = t.factorial_shifted[j][n];
+                t.steps[n][j + 1] = inv_factorial / (n + j + 2) as f64;
                 j += 1;
             }
-            t.steps[n][0] = t.pred[n];
         }
         n += 1;
     }
@@ -146,7 +136,6 @@ fn gauss_legendre(g: usize) -> Rule {
 }
 
 /// Up to [`LANES`] nodes: the weight (edge cross product × rule weight) and the point p.
-#[derive(Clone, Copy)]
 struct Lanes {
     len: usize,
     wc: [f64; LANES],
@@ -163,8 +152,7 @@ impl Lanes {
     };
 }
 
-/// Running sums about o, lane by lane (added up at the end): mass, first moment,
-/// second-moment entries xx, xy, yy.
+/// Running sums about o: mass, first moment, second-moment entries xx, xy, yy.
 #[derive(Default)]
 struct Sums {
     mass: f64,
@@ -190,12 +178,12 @@ fn add_nodes<const ALL: bool>(wc: V, px: V, py: V, o: Point2<f64>, order: usize,
     let na = -(px * o.x + py * o.y);
     let nb = -(px * px + py * py);
     // g_n = n!·c_n obeys g_n = −a g_{n−1} − 2b (n − 1) g_{n−2}: no division on the chain.
-    let fs = &INVERSES.factorial_shifted;
+    let [g0, g1] = [INVERSES.steps[0], INVERSES.steps[1]];
     let mut prev = V::splat(1.0);
     let mut cur = na;
-    let mut s0 = na * fs[0][1] + fs[0][0];
-    let mut s1 = na * fs[1][1] + fs[1][0];
-    let mut s2 = na * fs[2][1] + fs[2][0];
+    let mut s0 = na * g1[1] + g0[1];
+    let mut s1 = na * g1[2] + g0[2];
+    let mut s2 = na * g1[3] + g0[3];
     for &[k, t0, t1, t2] in &INVERSES.steps[2..=order.min(MAX_ORDER)] {
         let c = na * cur + (nb * k) * prev;
         prev = cur;
@@ -224,19 +212,75 @@ fn add_nodes<const ALL: bool>(wc: V, px: V, py: V, o: Point2<f64>, order: usize,
 fn series_order(a: f64, b: f64, e: f64, limit: f64) -> Option<(usize, f64)> {
     let (mut prev, mut cur) = (1.0, a);
     let mut partial = 1.0 + a;
-    for n in 1..=MAX_ORDER {
-        if n >= 2 {
-            (prev, cur) = (cur, (a * cur + 2.0 * b * prev) * INVERSES.inv[n]);
-            partial += cur;
-        }
+    for n in 2..=MAX_ORDER {
+        (prev, cur) = (cur, (a * cur + 2.0 * b * prev) * INVERSES.inv[n]);
+        partial += cur;
         // The partial sum of positive terms is within (n + 1)ε of the true one.
         let tail = ((e - partial).max(0.0) + 4.0 * (n + 2) as f64 * f64::EPSILON * e)
-            * INVERSES.shifted[0][n + 1];
-        if n >= 2 && tail <= limit {
+            * INVERSES.tail_weight[n + 1];
+        if tail <= limit {
             return Some((n, tail));
         }
     }
     None
+}
+
+/// The sums over every edge's `nodes` Gauss nodes, the polygon's vertices relative to o
+/// being `d(0..n)`, each node's series of `order` terms.
+fn place_nodes<const ALL: bool>(
+    n: usize,
+    d: &impl Fn(usize) -> Vector2<f64>,
+    o: Point2<f64>,
+    order: usize,
+    nodes: usize,
+) -> Sums {
+    let mut sums = Sums::default();
+    if nodes <= LANES {
+        // One edge's nodes fill the lanes, the rule padded with weight-0 nodes.
+        let (u, w) = (V::from(PADDED[nodes].0), V::from(PADDED[nodes].1));
+        let mut start = d(0);
+        for k in 0..n {
+            let end = d(if k + 1 == n { 0 } else { k + 1 });
+            let c = start.x * end.y - start.y * end.x;
+            if c != 0.0 {
+                let (wc, px, py) = (
+                    w * c,
+                    u * (end.x - start.x) + start.x,
+                    u * (end.y - start.y) + start.y,
+                );
+                add_nodes::<ALL>(wc, px, py, o, order, &mut sums);
+            }
+            start = end;
+        }
+        return sums;
+    }
+    let rule = &RULES[nodes][..nodes];
+    let mut lanes = Lanes::EMPTY;
+    let mut start = d(0);
+    for k in 0..n {
+        let end = d(if k + 1 == n { 0 } else { k + 1 });
+        let c = start.x * end.y - start.y * end.x;
+        if c != 0.0 {
+            let step = end - start;
+            for &(u, w) in rule {
+                let i = lanes.len;
+                lanes.wc[i] = c * w;
+                lanes.px[i] = start.x + u * step.x;
+                lanes.py[i] = start.y + u * step.y;
+                lanes.len += 1;
+                if lanes.len == LANES {
+                    flush::<ALL>(&mut lanes, o, order, &mut sums);
+                }
+            }
+        }
+        start = end;
+    }
+    if lanes.len > 0 {
+        // The unused lanes still hold earlier (finite) nodes: a zero weight drops them.
+        lanes.wc[lanes.len..].fill(0.0);
+        flush::<ALL>(&mut lanes, o, order, &mut sums);
+    }
+    sums
 }
 
 /// Moments of $e^{-|z|^2/2}$ about `o` over the polygon whose whitened vertices `vertex(0..n)`
@@ -289,61 +333,10 @@ pub(crate) fn series_moments(
         Wanted::All => (order + 4) / 2,
         Wanted::Mass => (order + 2) / 2,
     };
-    let mut sums = Sums::default();
-    if nodes <= LANES {
-        // One edge's nodes fill the lanes, the rule padded with weight-0 nodes.
-        let (u, w) = (V::from(PADDED[nodes].0), V::from(PADDED[nodes].1));
-        let mut start = d(0);
-        for k in 0..n {
-            let end = d(if k + 1 == n { 0 } else { k + 1 });
-            let c = start.x * end.y - start.y * end.x;
-            if c != 0.0 {
-                let (wc, px, py) = (
-                    w * c,
-                    u * (end.x - start.x) + start.x,
-                    u * (end.y - start.y) + start.y,
-                );
-                match wanted {
-                    Wanted::All => add_nodes::<true>(wc, px, py, o, order, &mut sums),
-                    Wanted::Mass => add_nodes::<false>(wc, px, py, o, order, &mut sums),
-                }
-            }
-            start = end;
-        }
-    } else {
-        let rule = &RULES[nodes][..nodes];
-        let mut lanes = Lanes::EMPTY;
-        let mut start = d(0);
-        for k in 0..n {
-            let end = d(if k + 1 == n { 0 } else { k + 1 });
-            let c = start.x * end.y - start.y * end.x;
-            if c != 0.0 {
-                let step = end - start;
-                for &(u, w) in rule {
-                    let i = lanes.len;
-                    lanes.wc[i] = c * w;
-                    lanes.px[i] = start.x + u * step.x;
-                    lanes.py[i] = start.y + u * step.y;
-                    lanes.len += 1;
-                    if lanes.len == LANES {
-                        match wanted {
-                            Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
-                            Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
-                        }
-                    }
-                }
-            }
-            start = end;
-        }
-        if lanes.len > 0 {
-            // The unused lanes still hold earlier (finite) nodes: a zero weight drops them.
-            lanes.wc[lanes.len..].fill(0.0);
-            match wanted {
-                Wanted::All => flush::<true>(&mut lanes, o, order, &mut sums),
-                Wanted::Mass => flush::<false>(&mut lanes, o, order, &mut sums),
-            }
-        }
-    }
+    let sums = match wanted {
+        Wanted::All => place_nodes::<true>(n, &d, o, order, nodes),
+        Wanted::Mass => place_nodes::<false>(n, &d, o, order, nodes),
+    };
     // Rounding per unit of |c_k|, as a multiple of ε·e: each node's recursion (3ε a step,
     // compounding to 3Nε on the terms' majorant) and its sum, the sums over the nodes, the
     // final scaling, and the rule's nodes and weights (ε-sized errors, times the integrand's
