@@ -86,6 +86,31 @@ fn true_positions(disks: &[Disk], offsets: &[(f64, f64)]) -> Vec<Point2<f64>> {
         .collect()
 }
 
+/// At sample point `q`, with robots truly at `truth`: gV ⊆ V(truth) (up to the boundary),
+/// V(truth) ⊆ dgV, and at most one gV cell holds `q`.
+fn sandwich_at(
+    gv: &[Cell],
+    dgv: &[Cell],
+    truth: &[Point2<f64>],
+    q: &Point2<f64>,
+) -> Result<(), TestCaseError> {
+    let nearest = (0..truth.len())
+        .min_by(|&a, &b| (q - truth[a]).norm().total_cmp(&(q - truth[b]).norm()))
+        .unwrap();
+    for i in 0..gv.len() {
+        let in_v = i == nearest;
+        if gv[i].contains(q) {
+            prop_assert!(in_v || boundary_distance(&gv[i], q) < 1e-9, "gV {i} ⊄ V");
+        }
+        if in_v {
+            prop_assert!(dgv[i].contains(q), "V {i} ⊄ dgV");
+        }
+    }
+    // gV cells are pairwise disjoint.
+    prop_assert!(gv.iter().filter(|c| c.contains(q)).count() <= 1);
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -118,20 +143,7 @@ proptest! {
         let truth = true_positions(&disks, &offsets);
         prop_assume!(truth.iter().enumerate().all(|(i, a)| truth[i + 1..].iter().all(|b| (a - b).norm() > 1e-9)));
         for q in samples(30) {
-            let nearest = (0..truth.len())
-                .min_by(|&a, &b| (q - truth[a]).norm().total_cmp(&(q - truth[b]).norm()))
-                .unwrap();
-            for i in 0..disks.len() {
-                let in_v = i == nearest;
-                if gv[i].contains(&q) {
-                    prop_assert!(in_v || boundary_distance(&gv[i], &q) < 1e-9, "gV {i} ⊄ V");
-                }
-                if in_v {
-                    prop_assert!(dgv[i].contains(&q), "V {i} ⊄ dgV");
-                }
-            }
-            // gV cells are pairwise disjoint.
-            prop_assert!(gv.iter().filter(|c| c.contains(&q)).count() <= 1);
+            sandwich_at(&gv, &dgv, &truth, &q)?;
         }
     }
 
@@ -237,17 +249,10 @@ proptest! {
         prop_assert!(gv_total <= SIDE * SIDE * (1.0 + 1e-12));
         prop_assert!(dgv_total >= SIDE * SIDE * (1.0 - 1e-12));
         for q in samples(30) {
-            let nearest = (0..truth.len())
-                .min_by(|&a, &b| (q - truth[a]).norm().total_cmp(&(q - truth[b]).norm()))
-                .unwrap();
+            sandwich_at(&gv, &dgv, &truth, &q)?;
             for i in 0..disks.len() {
-                let in_v = i == nearest;
                 if gv[i].contains(&q) {
-                    prop_assert!(in_v || boundary_distance(&gv[i], &q) < 1e-9, "gV {i} ⊄ V");
                     prop_assert!(in_exact_gv(&disks, i, &q, 1e-9));
-                }
-                if in_v {
-                    prop_assert!(dgv[i].contains(&q), "V {i} ⊄ dgV");
                 }
                 if in_exact_dgv(&disks, i, &q, -1e-9) {
                     prop_assert!(dgv[i].contains(&q), "exact dgV point {q} outside computed dgV {i}");
@@ -259,7 +264,6 @@ proptest! {
                     prop_assert!(boundary_distance(&dgv[i], &q) <= tol + 1e-9);
                 }
             }
-            prop_assert!(gv.iter().filter(|c| c.contains(&q)).count() <= 1);
         }
     }
 }
