@@ -26,7 +26,9 @@ use super::polygon::{ConvexPolygon, cross};
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Envelope {
     center: Point2<f64>,
+    /// The region's edges first (`edges` of them), then the inserted constraints.
     constraints: Vec<Constraint>,
+    edges: usize,
     /// Start angle of each piece; piece k ends where piece k+1 starts, the last at `end`.
     theta: Vec<f64>,
     /// Unit direction of each start angle.
@@ -85,6 +87,7 @@ impl Envelope {
         self.owner.clear();
         let v = region.vertices();
         let n = v.len();
+        self.edges = n;
         for k in 0..n {
             self.constraints
                 .push(Constraint::edge(&center, &v[k], &v[(k + 1) % n]));
@@ -171,16 +174,23 @@ impl Envelope {
     /// region edge by up to ε R²/d along the bisector, off that edge: a sliver of V lost
     /// from dgV.
     ///
-    /// Where the two agree to a relative 1e-12 (nearly always) the smaller is taken, as
-    /// before; only a real disagreement, which only ill-conditioning causes, pays for the
-    /// conditioning test.
+    /// Where the two agree to a relative 1e-12 (nearly always), a region edge's radius is
+    /// taken if one of them is an edge, else the smaller; only a real disagreement, which
+    /// only ill-conditioning causes, pays for the conditioning test. The edge first: the
+    /// smaller radius could put the vertex up to that 1e-12 of the radius inside the
+    /// region's edge, and then points of the region's boundary that lie in V fell outside
+    /// dgV; the edge's own radius keeps the vertex on the edge to rounding.
     #[inline(always)]
     fn breakpoint_radius(&self, a: usize, b: usize, w: &Vector2<f64>) -> f64 {
         let (ca, cb) = (&self.constraints[a], &self.constraints[b]);
         let (ra, rb) = (ca.rho(w), cb.rho(w));
         // (Both infinite: NaN, false, and the test below returns infinity.)
         if (ra - rb).abs() <= 1e-12 * (ra + rb) {
-            return ra.min(rb);
+            return match (a < self.edges, b < self.edges) {
+                (true, false) => ra,
+                (false, true) => rb,
+                _ => ra.min(rb),
+            };
         }
         if !(ra.is_finite() && rb.is_finite()) {
             return ra.min(rb);
