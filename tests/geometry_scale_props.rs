@@ -372,3 +372,108 @@ proptest! {
         }
     }
 }
+
+/// A configuration whose first site lies 10^e of the region (e from −13 to −2) inside one of
+/// its edges, so that the region's boundary is seen from it nearly along that edge: where
+/// its cell's vertices on the boundary are worst conditioned.
+fn grazing_config() -> impl Strategy<Value = Config> {
+    (
+        unit_region(),
+        0usize..8,
+        0.05f64..0.95,
+        -13.0f64..-2.0,
+        prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..0.03), 1..5),
+        -3.0f64..3.0,
+        prop_oneof![Just(0.0), 0.0f64..7.0],
+    )
+        .prop_map(|(region, edge, t, e, others, s, o)| {
+            let n = region.len();
+            let (a, b) = (region[edge % n], region[(edge + 1) % n]);
+            let d = b - a;
+            let inward = Vector2::new(-d.y, d.x) / d.norm();
+            let first = a + d * t + inward * 10f64.powf(e);
+            let mut sites = vec![(first, 0.0)];
+            for (k, (u, v, r)) in others.into_iter().enumerate() {
+                sites.push((point_in(&region, k, u, v), r));
+            }
+            Config {
+                region,
+                sites,
+                offset: Vector2::new(1.0, 0.6) * (10f64.powf(o) - 1.0),
+                scale: 10f64.powf(s),
+            }
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// Points of the region's boundary (its vertices, and points along its edges) that some
+    /// true positions in the disks give to robot i are in dgV_i, and those of gV_i are given
+    /// to i by every such positions: the cells' vertices on the boundary stay on it, however
+    /// nearly along an edge the robot sees it.
+    #[test]
+    fn the_boundary_seen_along_an_edge_is_in_the_right_cells(cfg in grazing_config()) {
+        let Some((region, disks)) = cfg.build(&cfg.offset) else { return Ok(()) };
+        let tol = 1e-4 * region.diameter();
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        if Partitioner::new()
+            .guaranteed_and_dual_cells_into(&region, &disks, tol, &mut gv, &mut dgv)
+            .is_err()
+        {
+            return Ok(());
+        }
+        let s = slack(&region);
+        let v = region.vertices();
+        let boundary = (0..v.len()).flat_map(|k| {
+            let (a, b) = (v[k], v[(k + 1) % v.len()]);
+            (0..8).map(move |j| a + (b - a) * (j as f64 / 8.0))
+        });
+        for q in boundary {
+            for i in 0..disks.len() {
+                let near = |k: usize| (q - disks[k].center()).norm();
+                let others = (0..disks.len()).filter(|&j| j != i);
+                let best_other = others.clone().map(|j| near(j) + disks[j].radius()).fold(f64::INFINITY, f64::min);
+                if near(i) - disks[i].radius() + s < best_other {
+                    prop_assert!(dgv[i].contains(&q), "{q:?} may be robot {i}'s, not in dgV_{i}");
+                }
+                if gv[i].contains(&q) {
+                    let worst_other = others.map(|j| near(j) - disks[j].radius()).fold(f64::INFINITY, f64::min);
+                    prop_assert!(near(i) + disks[i].radius() <= worst_other + s + 2.0 * tol, "{q:?} in gV_{i}");
+                }
+            }
+        }
+    }
+}
+
+/// A random case of the test above (64,420 cases in): a region vertex seen from robot 0
+/// nearly along an edge that passes 1e-4 of the region from it; the envelope took the worse
+/// conditioned edge's radius there and put the vertex 1.7e-12 of its radius inside.
+#[test]
+fn a_region_vertex_seen_along_an_edge_is_in_dgv() {
+    let s = 0.561433893168722;
+    let at = |x: f64, y: f64| Point2::new(x * s, y * s);
+    let region = ConvexPolygon::new(vec![
+        at(1.0, 0.5),
+        at(0.2591231629491423, 0.8348164170964674),
+        at(0.23208660251050184, 0.17740192182840886),
+    ])
+    .expect("a triangle");
+    let disks = [
+        Disk::new(at(0.4788617743326905, 0.28107510193740537), 0.0).expect("a disk"),
+        Disk::new(
+            at(0.5977522247511516, 0.5264584668448602),
+            0.0025628395976262115 * s,
+        )
+        .expect("a disk"),
+    ];
+    let dgv = Partitioner::new()
+        .dual_guaranteed_cells(&region, &disks, 1e-4 * region.diameter())
+        .expect("cells");
+    let corner = region.vertices()[2];
+    assert!(
+        (corner - disks[0].center()).norm() < (corner - disks[1].center()).norm(),
+        "the corner is robot 0's"
+    );
+    assert!(dgv[0].contains(&corner), "{:?}", dgv[0].vertices());
+}

@@ -26,9 +26,7 @@ use super::polygon::{ConvexPolygon, cross};
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Envelope {
     center: Point2<f64>,
-    /// The region's edges first (`edges` of them), then the inserted constraints.
     constraints: Vec<Constraint>,
-    edges: usize,
     /// Start angle of each piece; piece k ends where piece k+1 starts, the last at `end`.
     theta: Vec<f64>,
     /// Unit direction of each start angle.
@@ -67,16 +65,58 @@ impl Envelope {
     /// Resets the envelope to the region seen from `center`, which must lie in the region;
     /// edges closer than `boundary_eps` to it count as passing through it.
     ///
-    /// A centre just outside (within `boundary_eps`, as the callers check) is replaced by its
-    /// projection, so that the envelope is always seen from a point of the region and the
-    /// cell never has a negative area; [`center`](Self::center) is then that point.
+    /// A centre that close to the boundary, or just outside (within `boundary_eps`, as the
+    /// callers check), is moved onto the boundary: to its foot on the one edge that close,
+    /// or to the vertex of two. The envelope is then seen from a point of the region, the
+    /// cell never has a negative area, and the cell's side along that edge lies on the
+    /// edge, not up to `boundary_eps` inside it (which left points of the edge that are in
+    /// V outside dgV). [`center`](Self::center) is then that point.
     pub(crate) fn reset(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
         self.reset_at(region, center, boundary_eps);
+        let mut at = center;
         if self.constraints.iter().any(|c| c.min_rho() < 0.0)
             && let Ok(inside) = region.project(&center)
         {
-            self.reset_at(region, inside, boundary_eps);
+            at = inside;
+            self.reset_at(region, at, boundary_eps);
         }
+        // Twice at most: the foot on one edge may come within reach of the next.
+        for _ in 0..2 {
+            match self.onto_boundary(region, at, boundary_eps) {
+                Some(on) if on != at => {
+                    at = on;
+                    self.reset_at(region, at, boundary_eps);
+                }
+                _ => break,
+            }
+        }
+    }
+
+    /// The point of the boundary that `center` is taken at: its foot on the one region edge
+    /// within `boundary_eps` of it, the vertex of two, `None` if no edge is that close.
+    fn onto_boundary(
+        &self,
+        region: &ConvexPolygon,
+        center: Point2<f64>,
+        boundary_eps: f64,
+    ) -> Option<Point2<f64>> {
+        let v = region.vertices();
+        let n = v.len();
+        let near = |k: usize| self.constraints[k].min_rho() <= boundary_eps;
+        let first = (0..n).find(|&k| near(k))?;
+        // Two close edges are adjacent (else the region would be thinner than 2 eps there);
+        // their shared vertex is the end of the first or the start of the last.
+        let second = (first + 1..n).find(|&k| near(k));
+        Some(match second {
+            Some(k) if k == first + 1 => v[k],
+            Some(_) => v[first],
+            None => {
+                let (a, b) = (v[first], v[(first + 1) % n]);
+                let e = b - a;
+                let t = ((center - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+                a + e * t
+            }
+        })
     }
 
     fn reset_at(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
@@ -87,7 +127,6 @@ impl Envelope {
         self.owner.clear();
         let v = region.vertices();
         let n = v.len();
-        self.edges = n;
         for k in 0..n {
             self.constraints
                 .push(Constraint::edge(&center, &v[k], &v[(k + 1) % n]));
@@ -169,29 +208,19 @@ impl Envelope {
 
     /// The radius at a breakpoint between the pieces of constraints `a` and `b`, along `w`:
     /// both give it (it is where they cross, or a region vertex), so it is taken from the
-    /// better conditioned of the two. Taking the smaller instead let the bisector of two
-    /// nearly coincident sites, seen almost along itself, move the vertex where it meets a
-    /// region edge by up to ε R²/d along the bisector, off that edge: a sliver of V lost
-    /// from dgV.
+    /// better conditioned of the two ([`Constraint::conditioning`]), which puts the vertex
+    /// on both curves to rounding.
     ///
-    /// Where the two agree to a relative 1e-12 (nearly always), a region edge's radius is
-    /// taken if one of them is an edge, else the smaller; only a real disagreement, which
-    /// only ill-conditioning causes, pays for the conditioning test. The edge first: the
-    /// smaller radius could put the vertex up to that 1e-12 of the radius inside the
-    /// region's edge, and then points of the region's boundary that lie in V fell outside
-    /// dgV; the edge's own radius keeps the vertex on the edge to rounding.
+    /// Taking the smaller instead loses what the worse conditioned one rounds away, which is
+    /// not bounded: the bisector of two nearly coincident sites seen almost along itself
+    /// moved the vertex where it meets a region edge off that edge, by up to ε R²/d; a region
+    /// edge that passes 1e-4 of the region from the centre put a region vertex 1.7e-12 of
+    /// its radius inside; either way points of the region's boundary that lie in V fell
+    /// outside dgV.
     #[inline(always)]
     fn breakpoint_radius(&self, a: usize, b: usize, w: &Vector2<f64>) -> f64 {
         let (ca, cb) = (&self.constraints[a], &self.constraints[b]);
         let (ra, rb) = (ca.rho(w), cb.rho(w));
-        // (Both infinite: NaN, false, and the test below returns infinity.)
-        if (ra - rb).abs() <= 1e-12 * (ra + rb) {
-            return match (a < self.edges, b < self.edges) {
-                (true, false) => ra,
-                (false, true) => rb,
-                _ => ra.min(rb),
-            };
-        }
         if !(ra.is_finite() && rb.is_finite()) {
             return ra.min(rb);
         }
