@@ -111,30 +111,73 @@ fn lloyd_scenario(n: usize) -> (ConvexPolygon, Vec<Point2<f64>>, Gaussian) {
     (region, sites, density)
 }
 
+/// The sites after `steps` Lloyd iterations from `sites` (each to its cell's centroid under
+/// `density`), and after one more: a team's positions on consecutive steps.
+fn lloyd_iterates(
+    region: &ConvexPolygon,
+    sites: &[Point2<f64>],
+    density: &Gaussian,
+    steps: usize,
+) -> (Vec<Point2<f64>>, Vec<Point2<f64>>) {
+    let mut p = Partitioner::new();
+    let mut cells: Vec<Cell> = Vec::new();
+    let mut now = sites.to_vec();
+    let mut next = now.clone();
+    for _ in 0..=steps {
+        now.clone_from(&next);
+        p.voronoi_cells_into(region, &now, &mut cells).expect("ok");
+        for (q, cell) in next.iter_mut().zip(&cells) {
+            if let Some(c) = moments(cell, density).expect("ok").centroid() {
+                *q = c;
+            }
+        }
+    }
+    (now, next)
+}
+
 /// One Lloyd step's geometry and moments: V into reused cells, then every cell's moments.
+///
+/// `voronoi_and_moments`: the sites of Lloyd's 30th and 31st iterations in turn, as a team's
+/// consecutive steps (the partitioner repairs the last triangulation); `_fresh`: two
+/// unrelated random sets in turn, so every call triangulates anew.
 fn lloyd_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("lloyd_step");
     group.sample_size(20);
     for n in [100, 1_000, 10_000] {
-        let (region, sites, density) = lloyd_scenario(n);
+        let (region, random, density) = lloyd_scenario(n);
+        let (a, b) = lloyd_iterates(&region, &random, &density, 30);
+        let side = (n as f64).sqrt();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(n as u64 + 1);
+        let other: Vec<Point2<f64>> = (0..n)
+            .map(|_| Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side)))
+            .collect();
         let mut p = Partitioner::new();
         let mut cells: Vec<Cell> = Vec::new();
         let mut out: Vec<Moments> = Vec::with_capacity(n);
-        group.bench_with_input(BenchmarkId::new("voronoi_and_moments", n), &n, |b, _| {
-            b.iter(|| {
-                p.voronoi_cells_into(&region, &sites, &mut cells)
-                    .expect("ok");
-                out.clear();
-                for cell in &cells {
-                    out.push(moments(cell, &density).expect("ok"));
-                }
-                black_box(&out);
-            })
-        });
-        p.voronoi_cells_into(&region, &sites, &mut cells)
+        let mut step = |sites: &[Point2<f64>], p: &mut Partitioner, cells: &mut Vec<Cell>| {
+            p.voronoi_cells_into(&region, sites, cells).expect("ok");
+            out.clear();
+            for cell in cells.iter() {
+                out.push(moments(cell, &density).expect("ok"));
+            }
+            black_box(&out);
+        };
+        for (id, pair) in [
+            ("voronoi_and_moments", [&a, &b]),
+            ("voronoi_and_moments_fresh", [&random, &other]),
+        ] {
+            let mut turn = 0;
+            group.bench_with_input(BenchmarkId::new(id, n), &n, |bench, _| {
+                bench.iter(|| {
+                    turn ^= 1;
+                    step(pair[turn], &mut p, &mut cells);
+                })
+            });
+        }
+        p.voronoi_cells_into(&region, &random, &mut cells)
             .expect("ok");
-        group.bench_with_input(BenchmarkId::new("moments_only", n), &n, |b, _| {
-            b.iter(|| {
+        group.bench_with_input(BenchmarkId::new("moments_only", n), &n, |bench, _| {
+            bench.iter(|| {
                 out.clear();
                 for cell in &cells {
                     out.push(moments(black_box(cell), &density).expect("ok"));

@@ -14,6 +14,13 @@
 //! convex (a valid triangulation), every site in a triangle; edges that are not locally
 //! Delaunay are flipped until all are, which makes it the Delaunay triangulation. Anything
 //! else makes the caller fall back on [`clip_nearest_first`], which needs no triangulation.
+//!
+//! Four far corners (see [`far_corners`]) are triangulated with the sites. They take no point
+//! of the region from any site, so the cells are the same; but the hull is theirs, so it
+//! never changes as the sites move, and collinear or too few sites triangulate too. That is
+//! what lets the next call keep this call's triangulation (see [`voronoi_into`]): a team
+//! whose robots moved a little needs a few flips, not a new triangulation, and nothing is
+//! allocated.
 
 use delaunator::{EMPTY, Triangulation, next_halfedge, prev_halfedge};
 use nalgebra::{Point2, Vector2};
@@ -52,7 +59,9 @@ struct Circle {
 pub(crate) struct ClipBuffers {
     other: Vec<Point2<f64>>,
     neighbours: Vec<usize>,
-    /// The sites in `delaunator`'s point type.
+    /// The sites and the four far corners (see [`far_corners`]).
+    sites: Vec<Point2<f64>>,
+    /// The same in `delaunator`'s point type.
     points: Vec<delaunator::Point>,
     /// Per site, one halfedge ending there: a hull halfedge if there is one, so that the walk
     /// from it meets every triangle of the site before leaving through the hull.
@@ -61,10 +70,29 @@ pub(crate) struct ClipBuffers {
     circles: Vec<Circle>,
     /// Edges still to check while flipping.
     stack: Vec<usize>,
+    /// The last certified triangulation and its number of sites: sites that moved a little
+    /// since (a team's next step) keep a valid triangulation, which the certification's
+    /// flips make Delaunay again, with no new triangulation and no allocation.
+    last: Option<(usize, Triangulation)>,
+    /// The last call's `sites` (with its corners), and positions on the way from them.
+    previous: Vec<Point2<f64>>,
+    between: Vec<Point2<f64>>,
+    /// Calls that made a new triangulation (tests check that moves repair the last one).
+    #[cfg(test)]
+    fresh: usize,
 }
 
 /// Writes the Voronoi cell of every site (kind [`CellKind::Voronoi`], kernel the site) into
 /// `cells`, resized to the sites, in input order, reusing the cells' vertex storage.
+///
+/// The last call's triangulation is tried first when it had as many sites: the certification
+/// below decides exactly whether it is still a valid triangulation of the new positions, and
+/// its flips then make it the Delaunay one. Only if it is not (a triangle turned over, the
+/// hull changed) is a new one made. The cells depend on the Delaunay triangulation alone
+/// (each triangle's centre is computed from its sites in a fixed rotation, each walk starts at
+/// the first neighbour in (x, y) order), so they come out bit-identical either way; only where
+/// cocircular sites admit two Delaunay triangulations may the choice differ, and then the
+/// cells agree to rounding.
 ///
 /// Returns `false`, with `cells` untouched, when the triangulation cannot be used: no
 /// triangles (collinear sites, or fewer than three), a site in no triangle (`delaunator`
@@ -75,28 +103,148 @@ pub(crate) fn voronoi_into(
     buffers: &mut ClipBuffers,
     cells: &mut Vec<Cell>,
 ) -> bool {
-    buffers.points.clear();
-    buffers
-        .points
-        .extend(sites.iter().map(|p| delaunator::Point { x: p.x, y: p.y }));
-    let mut t = delaunator::triangulate(&buffers.points);
     let merge_eps2 = region.tolerance(MERGE_REL).powi(2);
-    let usable = !t.is_empty()
-        && circumcircles(region, sites, &t, &mut buffers.circles)
-        && hull_is_convex(sites, &t.hull)
-        && make_delaunay(region, sites, &mut t, merge_eps2, buffers)
-        && find_inedges(&t, sites.len(), &mut buffers.inedges);
-    if !usable {
-        return false;
+    let n = sites.len();
+    std::mem::swap(&mut buffers.sites, &mut buffers.previous);
+    let mut all = std::mem::take(&mut buffers.sites);
+    all.clear();
+    all.reserve(n + 4);
+    all.extend_from_slice(sites);
+    all.extend(far_corners(region));
+    let mut last = buffers.last.take().filter(|(m, _)| *m == n);
+    if let Some((_, t)) = &mut last
+        && !repair(region, &all, t, merge_eps2, buffers)
+    {
+        last = None;
     }
-    resize_cells(cells, sites.len());
+    let t = last.map(|(_, t)| t).or_else(|| {
+        #[cfg(test)]
+        {
+            buffers.fresh += 1;
+        }
+        buffers.points.clear();
+        buffers
+            .points
+            .extend(all.iter().map(|p| delaunator::Point { x: p.x, y: p.y }));
+        let mut fresh = delaunator::triangulate(&buffers.points);
+        certify(region, &all, &mut fresh, merge_eps2, buffers).then_some(fresh)
+    });
+    // Room for the shorter moves of a later repair, so that taking them allocates nothing.
+    buffers
+        .between
+        .reserve(all.len().saturating_sub(buffers.between.len()));
+    buffers.sites = all;
+    let Some(t) = t else {
+        return false;
+    };
+    resize_cells(cells, n);
     for (i, (site, cell)) in sites.iter().zip(cells.iter_mut()).enumerate() {
         let vertices = cell.reset(CellKind::Voronoi, *site);
-        if !walk(&t, buffers, i, merge_eps2, vertices) {
+        if !walk(&t, buffers, i, n, merge_eps2, vertices) {
             clip_to_bisectors(region, sites, i, buffers, vertices);
         }
     }
+    buffers.last = Some((n, t));
     true
+}
+
+/// Makes `t`, the Delaunay triangulation of `buffers.previous`, that of `sites` (as many),
+/// as [`certify`] does; returns `false` if it cannot.
+///
+/// Where a triangle would turn over on the direct way, the sites go there in shorter moves,
+/// each made Delaunay by flips before the next: the certification decides each exactly, so a
+/// move only has to keep the triangles turning the same way, which flips on the way let much
+/// longer moves do than one jump. The step grows after a move that worked and shrinks by four
+/// after one that did not, within a bounded number of tries.
+fn repair(
+    region: &ConvexPolygon,
+    sites: &[Point2<f64>],
+    t: &mut Triangulation,
+    merge_eps2: f64,
+    buffers: &mut ClipBuffers,
+) -> bool {
+    if circumcircles(region, sites, t, &mut buffers.circles) {
+        return certify_circled(region, sites, t, merge_eps2, buffers);
+    }
+    if buffers.previous.len() != sites.len() {
+        return false;
+    }
+    let mut between = std::mem::take(&mut buffers.between);
+    let (mut done, mut step, mut failures) = (0.0_f64, 0.25_f64, 0);
+    let repaired = loop {
+        let s = (done + step).min(1.0);
+        let at = if s >= 1.0 {
+            sites
+        } else {
+            between.clear();
+            between.extend(
+                buffers
+                    .previous
+                    .iter()
+                    .zip(sites)
+                    .map(|(p, q)| p + (q - p) * s),
+            );
+            &between
+        };
+        if circumcircles(region, at, t, &mut buffers.circles) {
+            if s >= 1.0 {
+                break certify_circled(region, sites, t, merge_eps2, buffers);
+            }
+            if !make_delaunay(region, at, t, merge_eps2, buffers) {
+                break false;
+            }
+            (done, step) = (s, 2.0 * step);
+        } else {
+            failures += 1;
+            if failures > 6 {
+                break false;
+            }
+            step *= 0.25;
+        }
+    };
+    buffers.between = between;
+    repaired
+}
+
+/// Four points far round the region, triangulated with the sites so that the hull is theirs
+/// and never changes as the sites move: the corners of the region's bounding box grown by
+/// twice its diagonal D on every side. Every point of the region is then farther than D
+/// from each corner, and nearer than D to every site, so the corners take no point of the
+/// region from any site: the sites' Delaunay neighbours among themselves still bound their
+/// cells in the region exactly, and the corners' bisectors, which miss the region, are left
+/// out.
+fn far_corners(region: &ConvexPolygon) -> [Point2<f64>; 4] {
+    let (lo, hi) = region.bounding_box();
+    let grow = 2.0 * (hi - lo).norm();
+    let (lo, hi) = (lo.coords.add_scalar(-grow), hi.coords.add_scalar(grow));
+    [(lo.x, lo.y), (hi.x, lo.y), (hi.x, hi.y), (lo.x, hi.y)].map(|(x, y)| Point2::new(x, y))
+}
+
+/// Makes `t` the Delaunay triangulation of `sites`, with `buffers`' circles and in-edges
+/// filled for it; `false` if it is not a valid triangulation of them (see the module).
+fn certify(
+    region: &ConvexPolygon,
+    sites: &[Point2<f64>],
+    t: &mut Triangulation,
+    merge_eps2: f64,
+    buffers: &mut ClipBuffers,
+) -> bool {
+    !t.is_empty()
+        && circumcircles(region, sites, t, &mut buffers.circles)
+        && certify_circled(region, sites, t, merge_eps2, buffers)
+}
+
+/// [`certify`] once `buffers.circles` holds `t`'s circles for `sites`.
+fn certify_circled(
+    region: &ConvexPolygon,
+    sites: &[Point2<f64>],
+    t: &mut Triangulation,
+    merge_eps2: f64,
+    buffers: &mut ClipBuffers,
+) -> bool {
+    hull_is_convex(sites, &t.hull)
+        && make_delaunay(region, sites, t, merge_eps2, buffers)
+        && find_inedges(t, sites, &mut buffers.inedges)
 }
 
 /// Resizes `cells` to `n`, new cells with room for a typical Voronoi cell (six vertices on
@@ -108,12 +256,21 @@ fn resize_cells(cells: &mut Vec<Cell>, n: usize) {
 }
 
 /// Fills `inedges`; returns `false` if some site is in no triangle.
-fn find_inedges(t: &Triangulation, n: usize, inedges: &mut Vec<usize>) -> bool {
+///
+/// A hull site's in-edge is its hull halfedge; an interior site's the halfedge from its
+/// first neighbour in (x, y) order, so that the walk's start, and with it the cell's first
+/// vertex, depends neither on the triangulation's layout nor on the sites' order.
+fn find_inedges(t: &Triangulation, sites: &[Point2<f64>], inedges: &mut Vec<usize>) -> bool {
     inedges.clear();
-    inedges.resize(n, EMPTY);
+    inedges.resize(sites.len(), EMPTY);
     for e in 0..t.triangles.len() {
         let p = t.triangles[next_halfedge(e)];
-        if t.halfedges[e] == EMPTY || inedges[p] == EMPTY {
+        let current = inedges[p];
+        let better = current == EMPTY
+            || t.halfedges[e] == EMPTY
+            || (t.halfedges[current] != EMPTY
+                && before(sites[t.triangles[e]], sites[t.triangles[current]]));
+        if better {
             inedges[p] = e;
         }
     }
@@ -143,8 +300,19 @@ fn circumcircles(
 /// The closest pair of sites is an edge of every Delaunay triangulation, so a certified
 /// triangulation without such an edge has no coincident sites at all; with one, the caller
 /// falls back to the sorted check, which names the pair.
+///
+/// The sites are taken from the first in (x, y) order, whatever the triangle's rotation in
+/// the layout or the sites' order in the input, so that a triangle's centre is the same bits
+/// in every triangulation that has it.
 fn circle_of(region: &ConvexPolygon, sites: &[Point2<f64>], v: &[usize]) -> Option<Circle> {
-    let [a, b, c] = [sites[v[0]], sites[v[1]], sites[v[2]]];
+    let [p, q, r] = [sites[v[0]], sites[v[1]], sites[v[2]]];
+    let [a, b, c] = if before(p, q) && before(p, r) {
+        [p, q, r]
+    } else if before(q, r) {
+        [q, r, p]
+    } else {
+        [r, p, q]
+    };
     let coincident = super::partition::coincident_eps(region);
     // A margin over the sorted check's own rounding: the fallback decides near the threshold.
     match circumcentre(a, b, c, coincident * coincident * (1.0 + 1e-6)) {
@@ -160,6 +328,12 @@ fn circle_of(region: &ConvexPolygon, sites: &[Point2<f64>], v: &[usize]) -> Opti
         }),
         _ => None,
     }
+}
+
+/// Whether `p` comes before `q` in (x, y) order.
+#[inline]
+fn before(p: Point2<f64>, q: Point2<f64>) -> bool {
+    p.x < q.x || (p.x == q.x && p.y < q.y)
 }
 
 fn coord(p: Point2<f64>) -> Coord<f64> {
@@ -352,6 +526,7 @@ fn walk(
     t: &Triangulation,
     buffers: &mut ClipBuffers,
     i: usize,
+    n: usize,
     merge_eps2: f64,
     cell: &mut Vec<Point2<f64>>,
 ) -> bool {
@@ -361,8 +536,11 @@ fn walk(
     let mut inside = true;
     loop {
         // `e` ends at site i; the next halfedge of its triangle leaves it, and that one's
-        // twin ends at site i again, one triangle further counter-clockwise.
-        buffers.neighbours.push(t.triangles[e]);
+        // twin ends at site i again, one triangle further counter-clockwise. Points from `n`
+        // on are the far corners: not neighbours.
+        if t.triangles[e] < n {
+            buffers.neighbours.push(t.triangles[e]);
+        }
         if inside {
             let circle = buffers.circles[e / 3];
             if circle.inside {
@@ -375,7 +553,10 @@ fn walk(
         e = t.halfedges[out];
         if e == EMPTY {
             // Hull site: the outgoing hull edge's end is the last neighbour.
-            buffers.neighbours.push(t.triangles[next_halfedge(out)]);
+            let last = t.triangles[next_halfedge(out)];
+            if last < n {
+                buffers.neighbours.push(last);
+            }
             return false;
         }
         if e == start {
@@ -682,19 +863,157 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_walk_turns_counter_clockwise_and_interior_cells_need_no_clipping() {
+    /// `sites`, each moved by up to `step` in x and y (a fixed seed).
+    fn jittered(sites: &[Point2<f64>], step: f64, seed: u64) -> Vec<Point2<f64>> {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        sites
+            .iter()
+            .map(|q| q + Vector2::new(rng.random_range(-step..step), rng.random_range(-step..step)))
+            .collect()
+    }
+
+    /// The triangles of `t` as sorted site triples, sorted: the triangulation as a set.
+    fn triangle_set(t: &Triangulation) -> Vec<[usize; 3]> {
+        let mut set: Vec<[usize; 3]> = t
+            .triangles
+            .chunks_exact(3)
+            .map(|v| {
+                let mut k = [v[0], v[1], v[2]];
+                k.sort_unstable();
+                k
+            })
+            .collect();
+        set.sort_unstable();
+        set
+    }
+
+    /// 300 random sites in the 20 × 20 square (seed `seed`), partitioned once: the region,
+    /// the sites, the buffers and the cells.
+    fn random_team(seed: u64) -> (ConvexPolygon, Vec<Point2<f64>>, ClipBuffers, Vec<Cell>) {
         let region = square(20.0);
-        let sites = random_sites(300, 20.0, 3);
+        let sites = random_sites(300, 20.0, seed);
         let mut buffers = ClipBuffers::default();
         let mut cells = Vec::new();
         assert!(voronoi_into(&region, &sites, &mut buffers, &mut cells));
+        (region, sites, buffers, cells)
+    }
+
+    #[test]
+    fn a_kept_triangulation_gives_the_cells_of_a_fresh_one() {
+        let (region, start, mut kept, mut cells) = random_team(5);
+        let eps2 = region.tolerance(MERGE_REL).powi(2);
+        let mut reversed = start.clone();
+        reversed.reverse();
+        let wide = jittered(&start, 0.03, 2);
+        // (next positions, whether the last triangulation is valid for them as they are,
+        // whether it is repaired rather than made anew)
+        let cases = [
+            (jittered(&start, 0.002, 1), true, true),
+            (jittered(&start, 0.004, 2), true, true),
+            (start.clone(), true, true),
+            (wide, true, true),
+            // Back from `wide`, a triangle turns over on the direct way: shorter moves.
+            (start.clone(), false, true),
+            (reversed, false, false),
+            (random_sites(300, 20.0, 6), false, false),
+        ];
+        let mut flipped = 0;
+        for (k, (sites, valid, repaired)) in cases.iter().enumerate() {
+            let (n, before) = kept.last.clone().expect("kept");
+            assert_eq!(n, sites.len());
+            let old = triangle_set(&before);
+            let mut probe = ClipBuffers::default();
+            let all: Vec<_> = sites.iter().copied().chain(far_corners(&region)).collect();
+            let mut t = before;
+            let certified = certify(&region, &all, &mut t, eps2, &mut probe);
+            assert_eq!(certified, *valid, "case {k}");
+            if certified {
+                assert_delaunay(&all, &t, &probe.circles);
+                flipped += usize::from(triangle_set(&t) != old);
+            }
+            let fresh = kept.fresh;
+            assert!(voronoi_into(&region, sites, &mut kept, &mut cells));
+            assert_eq!(kept.fresh == fresh, *repaired, "case {k}");
+            let (_, t) = kept.last.as_ref().expect("kept");
+            assert_delaunay(&all, t, &kept.circles);
+            let fresh = triangulated(&region, sites).expect("a fresh triangulation");
+            assert_eq!(
+                cells, fresh,
+                "case {k}: kept and fresh triangulations differ"
+            );
+            assert_cells_exact(&region, sites, &cells, "kept");
+        }
+        assert!(flipped >= 2, "the moves flipped no edge in {flipped} cases");
+        // The sites' order does not matter either: the same cells, bit for bit.
+        let mut backwards = triangulated(&region, &cases[5].0).expect("fresh");
+        backwards.reverse();
+        assert_eq!(backwards, triangulated(&region, &start).expect("fresh"));
+    }
+
+    /// The area centroid of a polygon (shoelace).
+    fn area_centroid(v: &[Point2<f64>]) -> Point2<f64> {
+        let (mut a, mut c) = (0.0, Vector2::zeros());
+        for (p, q) in v.iter().zip(v.iter().cycle().skip(1)) {
+            let w = p.x * q.y - q.x * p.y;
+            a += w;
+            c += (p.coords + q.coords) * w;
+        }
+        Point2::from(c / (3.0 * a))
+    }
+
+    #[test]
+    fn a_lloyd_run_repairs_its_triangulation_after_the_first_step() {
+        let region = square(30.0);
+        let mut sites = random_sites(900, 30.0, 9);
+        let mut kept = ClipBuffers::default();
+        let mut cells = Vec::new();
+        for step in 0..25 {
+            assert!(voronoi_into(&region, &sites, &mut kept, &mut cells));
+            if step % 8 == 0 {
+                assert_eq!(
+                    cells,
+                    triangulated(&region, &sites).expect("fresh"),
+                    "step {step}"
+                );
+            }
+            for (q, c) in sites.iter_mut().zip(&cells) {
+                *q = area_centroid(c.vertices());
+            }
+        }
+        // Measured: only the first call triangulates (the first Lloyd moves, from random
+        // sites, are repaired in shorter moves).
+        assert!(
+            kept.fresh <= 2,
+            "{} of 25 calls triangulated anew",
+            kept.fresh
+        );
+    }
+
+    #[test]
+    fn a_kept_triangulation_of_cocircular_sites_gives_exact_cells() {
+        let region = square(10.0);
+        let lattice = tilted_lattice(&region);
+        let mut kept = ClipBuffers::default();
+        let mut cells = Vec::new();
+        for sites in [
+            jittered(&lattice, 0.05, 3),
+            lattice.clone(),
+            jittered(&lattice, 0.05, 4),
+        ] {
+            assert!(voronoi_into(&region, &sites, &mut kept, &mut cells));
+            assert_cells_exact(&region, &sites, &cells, "cocircular, kept");
+        }
+    }
+
+    #[test]
+    fn the_walk_turns_counter_clockwise_and_interior_cells_need_no_clipping() {
+        let (region, sites, mut buffers, cells) = random_team(3);
         // The walk on its own, site by site: interior polygons come out counter-clockwise.
         let t = delaunator::triangulate(&buffers.points);
         let mut interior = 0;
         for (i, cell) in cells.iter().enumerate() {
             let mut polygon = Vec::new();
-            if walk(&t, &mut buffers, i, 0.0, &mut polygon) {
+            if walk(&t, &mut buffers, i, sites.len(), 0.0, &mut polygon) {
                 interior += 1;
                 assert!(area(&polygon) > 0.0, "site {i} walked clockwise");
                 assert_eq!(polygon, cell.vertices());
@@ -748,7 +1067,7 @@ mod tests {
     }
 
     #[test]
-    fn too_few_or_exactly_collinear_sites_are_refused_and_clipped_exactly() {
+    fn too_few_or_exactly_collinear_sites_are_triangulated_with_the_far_corners() {
         let region = square(10.0);
         for sites in [
             vec![p(3.0, 3.0)],
@@ -756,7 +1075,8 @@ mod tests {
             (0..6).map(|k| p(1.0 + k as f64, 0.5 + k as f64)).collect(),
             (0..6).map(|k| p(0.0, k as f64 * 2.0)).collect(),
         ] {
-            assert!(triangulated(&region, &sites).is_none());
+            let cells = triangulated(&region, &sites).expect("the corners make triangles");
+            assert_cells_exact(&region, &sites, &cells, "collinear, triangulated");
             let cells = Partitioner::new().voronoi_cells(&region, &sites).unwrap();
             assert_cells_exact(&region, &sites, &cells, "collinear");
         }
@@ -817,5 +1137,62 @@ mod tests {
             &mut cells
         ));
         assert_eq!(cells, before);
+    }
+
+    use proptest::prelude::*;
+
+    /// Sites in the 10 × 10 square, and where they go next: each moved by 10^e (e from
+    /// −13, nearly in place, to 0, a jump), some onto another site (coincident), some onto
+    /// a line, or all shuffled.
+    fn moves() -> impl Strategy<Value = (Vec<Point2<f64>>, Vec<Point2<f64>>)> {
+        let site = (0.0f64..10.0, 0.0f64..10.0).prop_map(|(x, y)| Point2::new(x, y));
+        (
+            prop::collection::vec((site, -1.0f64..1.0, -1.0f64..1.0), 3..40),
+            -13.0f64..0.0,
+            0usize..4,
+        )
+            .prop_map(|(sites, e, kind)| {
+                let step = 10f64.powf(e);
+                let start: Vec<Point2<f64>> = sites.iter().map(|s| s.0).collect();
+                let mut next: Vec<Point2<f64>> = sites
+                    .iter()
+                    .map(|(q, u, v)| {
+                        let moved = q + Vector2::new(*u, *v) * step;
+                        Point2::new(moved.x.clamp(0.0, 10.0), moved.y.clamp(0.0, 10.0))
+                    })
+                    .collect();
+                match kind {
+                    1 => next[1] = next[0],
+                    2 => {
+                        for q in next.iter_mut().take(5) {
+                            q.y = 3.0;
+                        }
+                    }
+                    3 => next.reverse(),
+                    _ => {}
+                }
+                (start, next)
+            })
+    }
+
+    proptest! {
+        /// A partitioner that saw other positions last gives what a new one gives: the same
+        /// error, or cells that are exactly the all-bisector cells.
+        #[test]
+        fn a_kept_triangulation_never_changes_the_answer((start, next) in moves()) {
+            let region = square(10.0);
+            let mut kept = Partitioner::new();
+            let _ = kept.voronoi_cells(&region, &start);
+            let after = kept.voronoi_cells(&region, &next);
+            let fresh = Partitioner::new().voronoi_cells(&region, &next);
+            match (after, fresh) {
+                (Ok(a), Ok(f)) => {
+                    assert_cells_exact(&region, &next, &a, "kept");
+                    assert_cells_exact(&region, &next, &f, "fresh");
+                }
+                (Err(a), Err(f)) => prop_assert_eq!(a.to_string(), f.to_string()),
+                (a, f) => prop_assert!(false, "kept {:?}, fresh {:?}", a.err(), f.err()),
+            }
+        }
     }
 }

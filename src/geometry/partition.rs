@@ -682,9 +682,14 @@ impl Partitioner {
     /// neighbours; an interior site whose Voronoi vertices (its triangles' circumcentres) all
     /// lie in the region takes that polygon, every other cell is the region clipped by its
     /// neighbours' bisectors. The triangulation is checked, and edges left not Delaunay are
-    /// flipped, with exact predicates (`robust`); sites it cannot take (all collinear, fewer
-    /// than three, some nearly coincident) are clipped by their nearest sites' bisectors
-    /// instead (an R-tree search, exactly pruned).
+    /// flipped, with exact predicates (`robust`); sites it cannot take (some nearly
+    /// coincident) are clipped by their nearest sites' bisectors instead (an R-tree search,
+    /// exactly pruned).
+    ///
+    /// The partitioner keeps its last triangulation: when the next call has as many sites,
+    /// moved a little (a team's next step), the exact checks and a few flips repair it
+    /// (moving the sites there in shorter steps where a triangle would turn over on the way),
+    /// and only if that fails is a new one made. The cells are the same bits either way.
     /// Errors: [`Error::EmptyTeam`], [`Error::NonFinite`], [`Error::OutsideRegion`],
     /// [`Error::CoincidentRobots`].
     ///
