@@ -155,7 +155,8 @@ pub(crate) fn voronoi_into(
 /// each made Delaunay by flips before the next: the certification decides each exactly, so a
 /// move only has to keep the triangles turning the same way, which flips on the way let much
 /// longer moves do than one jump. The step grows after a move that worked and shrinks by four
-/// after one that did not, within a bounded number of tries.
+/// after one that did not. The tries are bounded (three failures, one flip per site in all),
+/// so that sites that jumped (an unrelated set) cost little before a new triangulation.
 fn repair(
     region: &ConvexPolygon,
     sites: &[Point2<f64>],
@@ -164,11 +165,13 @@ fn repair(
     buffers: &mut ClipBuffers,
 ) -> bool {
     if circumcircles(region, sites, t, &mut buffers.circles) {
-        return certify_circled(region, sites, t, merge_eps2, buffers);
+        let mut flips = t.triangles.len();
+        return certify_circled(region, sites, t, merge_eps2, buffers, &mut flips);
     }
     if buffers.previous.len() != sites.len() {
         return false;
     }
+    let mut flips = sites.len();
     let mut between = std::mem::take(&mut buffers.between);
     let (mut done, mut step, mut failures) = (0.0_f64, 0.25_f64, 0);
     let repaired = loop {
@@ -188,15 +191,15 @@ fn repair(
         };
         if circumcircles(region, at, t, &mut buffers.circles) {
             if s >= 1.0 {
-                break certify_circled(region, sites, t, merge_eps2, buffers);
+                break certify_circled(region, sites, t, merge_eps2, buffers, &mut flips);
             }
-            if !make_delaunay(region, at, t, merge_eps2, buffers) {
+            if !make_delaunay(region, at, t, merge_eps2, buffers, &mut flips) {
                 break false;
             }
             (done, step) = (s, 2.0 * step);
         } else {
             failures += 1;
-            if failures > 6 {
+            if failures > 3 {
                 break false;
             }
             step *= 0.25;
@@ -229,21 +232,24 @@ fn certify(
     merge_eps2: f64,
     buffers: &mut ClipBuffers,
 ) -> bool {
+    let mut flips = t.triangles.len();
     !t.is_empty()
         && circumcircles(region, sites, t, &mut buffers.circles)
-        && certify_circled(region, sites, t, merge_eps2, buffers)
+        && certify_circled(region, sites, t, merge_eps2, buffers, &mut flips)
 }
 
-/// [`certify`] once `buffers.circles` holds `t`'s circles for `sites`.
+/// [`certify`] once `buffers.circles` holds `t`'s circles for `sites`, with at most `flips`
+/// flips (counted down).
 fn certify_circled(
     region: &ConvexPolygon,
     sites: &[Point2<f64>],
     t: &mut Triangulation,
     merge_eps2: f64,
     buffers: &mut ClipBuffers,
+    flips: &mut usize,
 ) -> bool {
     hull_is_convex(sites, &t.hull)
-        && make_delaunay(region, sites, t, merge_eps2, buffers)
+        && make_delaunay(region, sites, t, merge_eps2, buffers, flips)
         && find_inedges(t, sites, &mut buffers.inedges)
 }
 
@@ -405,15 +411,16 @@ fn hull_is_convex(sites: &[Point2<f64>], hull: &[usize]) -> bool {
 /// Delaunay triangulation: `delaunator`'s in-circle test is floating point, and can leave an
 /// edge of nearly cocircular or nearly collinear sites the wrong way round. Such an edge is
 /// flipped (Lawson's algorithm), and the sides of its quadrilateral checked again. Returns
-/// `false` if a flip would not give two clockwise triangles, or flips do not settle.
+/// `false` if a flip would not give two clockwise triangles, or flips do not settle within
+/// `flips_left` (counted down).
 fn make_delaunay(
     region: &ConvexPolygon,
     sites: &[Point2<f64>],
     t: &mut Triangulation,
     merge_eps2: f64,
     buffers: &mut ClipBuffers,
+    flips_left: &mut usize,
 ) -> bool {
-    let mut flips_left = t.triangles.len();
     let stack = &mut buffers.stack;
     for e in 0..t.triangles.len() {
         stack.clear();
@@ -423,10 +430,10 @@ fn make_delaunay(
                 continue;
             }
             let b = t.halfedges[a];
-            if flips_left == 0 || !flip(region, sites, t, &mut buffers.circles, a) {
+            if *flips_left == 0 || !flip(region, sites, t, &mut buffers.circles, a) {
                 return false;
             }
-            flips_left -= 1;
+            *flips_left -= 1;
             // The quadrilateral's four sides may now fail.
             stack.extend([a, next_halfedge(a), b, next_halfedge(b)]);
         }
@@ -856,7 +863,15 @@ mod tests {
                 before > 0,
                 "delaunator's triangulation was Delaunay already"
             );
-            assert!(make_delaunay(region, &sites, &mut t, 0.0, &mut buffers));
+            let mut flips = t.triangles.len();
+            assert!(make_delaunay(
+                region,
+                &sites,
+                &mut t,
+                0.0,
+                &mut buffers,
+                &mut flips
+            ));
             assert_delaunay(&sites, &t, &buffers.circles);
             let cells = triangulated(region, &sites).expect("certified after flips");
             assert_cells_exact(region, &sites, &cells, "flipped");
