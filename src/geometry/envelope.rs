@@ -14,6 +14,7 @@
 use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Point2, Vector2};
+use wide::f64x2;
 
 use super::constraint::Constraint;
 use super::polygon::{ConvexPolygon, cross};
@@ -133,37 +134,43 @@ impl Envelope {
     fn update_radii(&mut self) {
         self.radius.clear();
         self.radius.resize(self.theta.len(), f64::NAN);
+        self.end_radius = f64::NAN;
         self.fill_radii();
     }
 
-    /// Evaluates the radius at every breakpoint marked NaN, and at the end; updates the
-    /// maximum.
+    /// Evaluates the radius at every breakpoint marked NaN, and at the end if it is NaN;
+    /// updates the maximum.
     fn fill_radii(&mut self) {
         let m = self.theta.len();
+        let (dirs, owner, radius) = (&self.dirs[..m], &self.owner[..m], &mut self.radius[..m]);
         let mut max = 0.0_f64;
         for k in 0..m {
-            if self.radius[k].is_nan() {
-                let w = &self.dirs[k];
+            if radius[k].is_nan() {
+                let w = &dirs[k];
                 let prev = if k > 0 {
-                    Some(self.owner[k - 1])
+                    Some(owner[k - 1])
                 } else if self.closed {
-                    Some(self.owner[m - 1])
+                    Some(owner[m - 1])
                 } else {
                     None
                 };
-                self.radius[k] = match prev {
-                    Some(o) => self.breakpoint_radius(self.owner[k], o, w),
-                    None => self.constraints[self.owner[k]].rho(w),
+                radius[k] = match prev {
+                    Some(o) => {
+                        Self::breakpoint_radius(&self.constraints, self.edges, owner[k], o, w)
+                    }
+                    None => self.constraints[owner[k]].rho(w),
                 };
             }
-            max = max.max(self.radius[k]);
+            max = max.max(radius[k]);
         }
-        let w = &self.end_dir;
-        self.end_radius = if self.closed {
-            self.breakpoint_radius(self.owner[m - 1], self.owner[0], w)
-        } else {
-            self.constraints[self.owner[m - 1]].rho(w)
-        };
+        if self.end_radius.is_nan() {
+            let w = &self.end_dir;
+            self.end_radius = if self.closed {
+                Self::breakpoint_radius(&self.constraints, self.edges, owner[m - 1], owner[0], w)
+            } else {
+                self.constraints[owner[m - 1]].rho(w)
+            };
+        }
         self.max_radius = max.max(self.end_radius);
     }
 
@@ -181,12 +188,18 @@ impl Envelope {
     /// region's edge, and then points of the region's boundary that lie in V fell outside
     /// dgV; the edge's own radius keeps the vertex on the edge to rounding.
     #[inline(always)]
-    fn breakpoint_radius(&self, a: usize, b: usize, w: &Vector2<f64>) -> f64 {
-        let (ca, cb) = (&self.constraints[a], &self.constraints[b]);
+    fn breakpoint_radius(
+        constraints: &[Constraint],
+        edges: usize,
+        a: usize,
+        b: usize,
+        w: &Vector2<f64>,
+    ) -> f64 {
+        let (ca, cb) = (&constraints[a], &constraints[b]);
         let (ra, rb) = (ca.rho(w), cb.rho(w));
         // (Both infinite: NaN, false, and the test below returns infinity.)
         if (ra - rb).abs() <= 1e-12 * (ra + rb) {
-            return match (a < self.edges, b < self.edges) {
+            return match (a < edges, b < edges) {
                 (true, false) => ra,
                 (false, true) => rb,
                 _ => ra.min(rb),
@@ -225,20 +238,31 @@ impl Envelope {
             return;
         }
         let id = self.constraints.len();
-        let m = self.theta.len();
         self.edits.clear();
+        // The pieces as local slices: their pointers and lengths stay in registers across
+        // the pushes to `edits`, and indexing them below needs no bounds check.
+        let m = self.theta.len();
+        let (theta, dirs, radius, owner) = (
+            &self.theta[..m],
+            &self.dirs[..m],
+            &self.radius[..m],
+            &self.owner[..m],
+        );
+        let (end, end_dir, end_radius) = (self.end, self.end_dir, self.end_radius);
+        let constraints = &self.constraints[..];
+        let edits = &mut self.edits;
         for k in 0..m {
-            let (alpha, ua) = (self.theta[k], self.dirs[k]);
+            let (alpha, ua) = (theta[k], dirs[k]);
             let (beta, ub, r_beta) = if k + 1 < m {
-                (self.theta[k + 1], self.dirs[k + 1], self.radius[k + 1])
+                (theta[k + 1], dirs[k + 1], radius[k + 1])
             } else {
-                (self.end, self.end_dir, self.end_radius)
+                (end, end_dir, end_radius)
             };
             // On a piece the envelope is at most its larger end radius (see `max_radius`);
             // c is at least its closest approach, or, when the direction of that approach
             // lies outside the piece, its smaller end value (c's radius grows with the
             // angle from that direction). Either bound clearing the envelope skips the piece.
-            let top = self.radius[k].max(r_beta);
+            let top = radius[k].max(r_beta);
             if c.min_rho() >= top {
                 continue;
             }
@@ -249,8 +273,8 @@ impl Envelope {
             if narrow && !holds(c.closest_direction()) && c.rho(&ua).min(c.rho(&ub)) >= top {
                 continue;
             }
-            let o = self.owner[k];
-            let other = &self.constraints[o];
+            let o = owner[k];
+            let other = &constraints[o];
             let mut cuts = [(alpha, ua), (beta, ub), (beta, ub), (beta, ub)];
             let mut n_cuts = 1;
             if let Some(roots) = c.crossing_directions(other) {
@@ -299,7 +323,7 @@ impl Envelope {
                 edit.len += 1;
             }
             if wins {
-                self.edits.push(edit);
+                edits.push(edit);
             }
         }
         if self.edits.is_empty() {
@@ -323,14 +347,17 @@ impl Envelope {
             radius: &mut self.scratch_radius,
         };
         let mut edits = self.edits.iter().peekable();
+        let first_kept = self.edits[0].piece > 0;
+        let old_last = self.owner[m - 1];
         for k in 0..m {
             if let Some(edit) = edits.next_if(|e| e.piece == k) {
                 for &(t, w, who) in &edit.sub[..edit.len] {
                     out.push(t, w, who, f64::NAN);
                 }
             } else {
-                // An untouched breakpoint keeps its radius if its left neighbour did too.
-                let same_left = k > 0 && out.owner.last() == Some(&self.owner[k - 1]);
+                // An untouched breakpoint keeps its radius if its left neighbour did too
+                // (the first one's, the last piece, is settled below).
+                let same_left = k == 0 || out.owner.last() == Some(&self.owner[k - 1]);
                 let r = if same_left { self.radius[k] } else { f64::NAN };
                 out.push(self.theta[k], self.dirs[k], self.owner[k], r);
             }
@@ -340,6 +367,7 @@ impl Envelope {
         std::mem::swap(&mut self.owner, &mut self.scratch_owner);
         std::mem::swap(&mut self.radius, &mut self.scratch_radius);
         let last = self.owner.len() - 1;
+        let mut wrapped = false;
         if self.closed && last > 0 && self.owner[last] == self.owner[0] {
             // The first and last pieces wrap round into one.
             self.theta[0] = self.theta[last] - TAU;
@@ -350,9 +378,25 @@ impl Envelope {
             self.dirs.pop();
             self.owner.pop();
             self.radius.pop();
+            wrapped = true;
         }
-        // The first breakpoint's left neighbour is the last piece: always re-evaluate.
-        self.radius[0] = f64::NAN;
+        // The first breakpoint and the end depend on the first piece's start and owner and
+        // on the last piece's owner (and, closed, the end is the first breakpoint): their
+        // radii are kept only if none of these changed.
+        let last_kept = self.owner[self.owner.len() - 1] == old_last;
+        if self.closed {
+            if !(first_kept && !wrapped && last_kept) {
+                self.radius[0] = f64::NAN;
+                self.end_radius = f64::NAN;
+            }
+        } else {
+            if !first_kept {
+                self.radius[0] = f64::NAN;
+            }
+            if !last_kept {
+                self.end_radius = f64::NAN;
+            }
+        }
         self.fill_radii();
     }
 
@@ -785,15 +829,17 @@ impl ArcPlan {
         let step = self.width() / self.chords;
         let len = BLOCK.min(n - 1);
         // The table by doubling: entries f+1..2f are entries 1..f turned by f·Δ (each
-        // entry a handful of roundings from the exact one).
-        let mut ch = [1.0; BLOCK + 1];
-        let mut sh = [0.0; BLOCK + 1];
-        (ch[1], sh[1]) = cosh_sinh(step);
+        // entry a handful of roundings from the exact one). Each entry is held in both
+        // lanes of a pair, so that a point below is two packed products and two packed
+        // sums, the same roundings as coordinate by coordinate.
+        let mut ch = [f64x2::splat(1.0); BLOCK + 1];
+        let mut sh = [f64x2::splat(0.0); BLOCK + 1];
+        let (c1, s1) = cosh_sinh(step);
+        (ch[1], sh[1]) = (f64x2::splat(c1), f64x2::splat(s1));
         let mut filled = 1;
         while filled < len {
             let (cf, sf) = (ch[filled], sh[filled]);
             let upto = (2 * filled).min(len);
-            // Sources and targets in separate slices, so the level vectorises.
             let (ch_lo, ch_hi) = ch.split_at_mut(filled + 1);
             let (sh_lo, sh_hi) = sh.split_at_mut(filled + 1);
             let count = upto - filled;
@@ -809,6 +855,7 @@ impl ArcPlan {
             filled = upto;
         }
         let mid = branch.center();
+        let mid = f64x2::new([mid.x, mid.y]);
         let mut k = 0;
         while k + 1 < n {
             let (ca, sa) = if k == 0 {
@@ -818,13 +865,12 @@ impl ArcPlan {
                 (self.c0 * cu + self.s0 * su, self.s0 * cu + self.c0 * su)
             };
             let (x, y) = branch.frame(ca, sa);
+            let (x, y) = (f64x2::new([x.x, x.y]), f64x2::new([y.x, y.y]));
             let count = BLOCK.min(n - 1 - k);
-            out.extend(
-                ch[1..=count]
-                    .iter()
-                    .zip(&sh[1..=count])
-                    .map(|(&c, &s)| mid + x * c + y * s),
-            );
+            out.extend(ch[1..=count].iter().zip(&sh[1..=count]).map(|(&c, &s)| {
+                let [px, py] = (mid + x * c + y * s).to_array();
+                Point2::new(px, py)
+            }));
             k += count;
         }
     }
@@ -1009,8 +1055,139 @@ mod tests {
         }
     }
 
+    /// The radii at every breakpoint and at the end recomputed from scratch: what the kept
+    /// radii of [`Envelope::splice`] must equal, bit for bit.
+    fn recomputed(env: &Envelope) -> (Vec<f64>, f64, f64) {
+        let mut fresh = env.clone();
+        fresh.radius.iter_mut().for_each(|r| *r = f64::NAN);
+        fresh.end_radius = f64::NAN;
+        fresh.fill_radii();
+        (fresh.radius, fresh.end_radius, fresh.max_radius)
+    }
+
+    /// [`ArcPlan::push_points`] as written before its points were computed two lanes at a
+    /// time: the scalar table and the scalar sum per coordinate.
+    fn push_points_scalar(
+        plan: &ArcPlan,
+        branch: &super::super::constraint::Branch,
+        out: &mut Vec<Point2<f64>>,
+    ) {
+        let n = plan.chords as usize;
+        if n < 2 {
+            return;
+        }
+        if n == 2 && plan.width.is_nan() {
+            let k = 0.5 / plan.cosh_half;
+            out.push(branch.point_from((plan.c0 + plan.c1) * k, (plan.s0 + plan.s1) * k));
+            return;
+        }
+        let step = plan.width() / plan.chords;
+        let len = BLOCK.min(n - 1);
+        let mut ch = [1.0; BLOCK + 1];
+        let mut sh = [0.0; BLOCK + 1];
+        (ch[1], sh[1]) = cosh_sinh(step);
+        let mut filled = 1;
+        while filled < len {
+            let (cf, sf) = (ch[filled], sh[filled]);
+            let upto = (2 * filled).min(len);
+            for j in filled + 1..=upto {
+                let (ci, si) = (ch[j - filled], sh[j - filled]);
+                ch[j] = ci * cf + si * sf;
+                sh[j] = si * cf + ci * sf;
+            }
+            filled = upto;
+        }
+        let mid = branch.center();
+        let mut k = 0;
+        while k + 1 < n {
+            let (ca, sa) = if k == 0 {
+                (plan.c0, plan.s0)
+            } else {
+                let (cu, su) = cosh_sinh(k as f64 * step);
+                (plan.c0 * cu + plan.s0 * su, plan.s0 * cu + plan.c0 * su)
+            };
+            let (x, y) = branch.frame(ca, sa);
+            let count = BLOCK.min(n - 1 - k);
+            for j in 1..=count {
+                out.push(mid + x * ch[j] + y * sh[j]);
+            }
+            k += count;
+        }
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+        /// After every insertion the radii that [`Envelope::splice`] kept (and the end's)
+        /// equal those recomputed from scratch, bit for bit, and the breakpoints match the
+        /// brute-force minimum.
+        #[test]
+        fn kept_radii_equal_recomputed_ones(
+            (cx, cy) in (0.0..4.0f64, 0.0..4.0f64),
+            sites in proptest::collection::vec((-1.0..5.0f64, -1.0..5.0f64, 0.0..0.3f64), 1..16),
+            ri in 0.0..0.2f64,
+            dual in proptest::bool::ANY,
+            corner in proptest::bool::ANY,
+        ) {
+            let region =
+                ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0)).unwrap();
+            // Also from a corner and an edge, where the envelope is open.
+            let c = if corner { Point2::new(cx, 0.0) } else { Point2::new(cx, cy) };
+            let mut env = Envelope::default();
+            env.reset(&region, c, 1e-12);
+            for (x, y, rj) in sites {
+                let q = Point2::new(x, y);
+                let constraint = if dual {
+                    Constraint::dual(&c, ri, &q, rj)
+                } else {
+                    Constraint::guaranteed(&c, ri, &q, rj)
+                };
+                let Some(constraint) = constraint else { continue };
+                env.insert(constraint);
+                let (radius, end_radius, max_radius) = recomputed(&env);
+                proptest::prop_assert_eq!(
+                    radius.iter().map(|r| r.to_bits()).collect::<Vec<_>>(),
+                    env.radius.iter().map(|r| r.to_bits()).collect::<Vec<_>>()
+                );
+                proptest::prop_assert_eq!(end_radius.to_bits(), env.end_radius.to_bits());
+                proptest::prop_assert_eq!(max_radius.to_bits(), env.max_radius.to_bits());
+                for k in 0..env.theta.len() {
+                    let r = env.radius_at(env.theta[k]);
+                    proptest::prop_assert!((env.radius[k] - r).abs() <= 1e-9 * (1.0 + r));
+                }
+            }
+        }
+
+        /// The two-lane points are the scalar ones, bit for bit.
+        #[test]
+        fn paired_points_equal_scalar_ones(
+            (xi, yi, xj, yj) in (-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64),
+            (ri, rj) in (0.0..0.5f64, 0.001..0.5f64),
+            dual in proptest::bool::ANY,
+            (t0, t1) in (-4.0..4.0f64, -4.0..4.0f64),
+            log_tol in -8.0..-2.0f64,
+        ) {
+            let (ci, cj) = (Point2::new(xi, yi), Point2::new(xj, yj));
+            proptest::prop_assume!((cj - ci).norm() > ri + rj + 1e-3);
+            let constraint = if dual {
+                Constraint::dual(&ci, ri, &cj, rj)
+            } else {
+                Constraint::guaranteed(&ci, ri, &cj, rj)
+            };
+            let branch = *constraint.unwrap().branch().unwrap();
+            let (p0, p1) = (branch.point(t0), branch.point(t1));
+            let mut plans = Vec::new();
+            ArcPlan::plan_piece(&branch, &p0, &p1, 10f64.powf(log_tol), 0, &mut plans);
+            for plan in &plans {
+                let (mut paired, mut scalar) = (Vec::new(), Vec::new());
+                plan.push_points(&branch, &mut paired);
+                push_points_scalar(plan, &branch, &mut scalar);
+                let bits = |v: &[Point2<f64>]| {
+                    v.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect::<Vec<_>>()
+                };
+                proptest::prop_assert_eq!(bits(&paired), bits(&scalar));
+            }
+        }
 
         /// The sampler against an independent frame of the hyperbola: the vertices on it, every
         /// chord's sagitta within the tolerance, and the count near the fewest possible.

@@ -401,8 +401,11 @@ fn point_tree(centers: impl Iterator<Item = Point2<f64>>) -> RTree<IndexedPoint>
 }
 
 /// Sorts (distance, index) pairs by distance, ties by index: one order for every caller.
+///
+/// Distances are norms, never negative (nor −0), and on such floats the bit patterns as
+/// integers order as [`f64::total_cmp`] does: one integer comparison per pair.
 fn sort_nearest_first(pairs: &mut [(f64, usize)]) {
-    pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    pairs.sort_unstable_by_key(|&(d, j)| (d.to_bits(), j));
 }
 
 /// State of one robot's envelope build, between [`Partitioner::start`] and its feeds.
@@ -1122,6 +1125,31 @@ pub fn dual_guaranteed_cell(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The integer-key sort orders non-negative distances (zero, subnormal, huge,
+        /// infinite, with ties) as `total_cmp` then the index does.
+        #[test]
+        fn nearest_first_matches_total_cmp(
+            pairs in proptest::collection::vec(
+                (proptest::prop_oneof![
+                    proptest::prelude::Just(0.0),
+                    proptest::prelude::Just(f64::INFINITY),
+                    proptest::prelude::Just(f64::MIN_POSITIVE / 4.0),
+                    0.0..1e300f64,
+                    0.0..2.0f64,
+                ], 0..8usize),
+                0..40,
+            )
+        ) {
+            let mut fast = pairs.clone();
+            sort_nearest_first(&mut fast);
+            let mut reference = pairs;
+            reference.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let bits = |v: &[(f64, usize)]| v.iter().map(|p| (p.0.to_bits(), p.1)).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&fast), bits(&reference));
+        }
+    }
 
     fn team(n: usize, seed: u64) -> Vec<Disk> {
         use rand::{RngExt, SeedableRng};
