@@ -30,28 +30,34 @@ pub(crate) struct Envelope {
     /// The region's edges first (`edges` of them), then the inserted constraints.
     constraints: Vec<Constraint>,
     edges: usize,
-    /// Start angle of each piece; piece k ends where piece k+1 starts, the last at `end`.
-    theta: Vec<f64>,
-    /// Unit direction of each start angle.
-    dirs: Vec<Vector2<f64>>,
-    owner: Vec<usize>,
-    /// Envelope radius at each piece's start angle.
-    radius: Vec<f64>,
+    /// The pieces in angular order; piece k ends where piece k+1 starts, the last at `end`.
+    pieces: Vec<Piece>,
     end: f64,
     end_dir: Vector2<f64>,
     end_radius: f64,
-    /// The largest of `radius` and `end_radius`.
+    /// The largest of the pieces' start radii and `end_radius`.
     max_radius: f64,
     /// Whether the pieces go once round the centre (centre inside the region) or span an
     /// angle of at most π (centre on the region's boundary, which then joins the polygon).
     closed: bool,
-    scratch_theta: Vec<f64>,
-    scratch_dirs: Vec<Vector2<f64>>,
-    scratch_owner: Vec<usize>,
-    scratch_radius: Vec<f64>,
+    /// The pieces being rebuilt by [`splice`](Self::splice).
+    scratch: Vec<Piece>,
     edits: Vec<Edit>,
     /// The curved pieces' sampling plans, between the passes of [`polygon`](Self::polygon).
     plans: Vec<ArcPlan>,
+}
+
+/// One piece of the envelope: where it starts, and which constraint owns it.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    /// Start angle.
+    theta: f64,
+    /// Unit direction of the start angle.
+    dir: Vector2<f64>,
+    /// The constraint that is the envelope on this piece.
+    owner: usize,
+    /// Envelope radius at the start angle (NaN until evaluated).
+    radius: f64,
 }
 
 #[inline]
@@ -83,9 +89,7 @@ impl Envelope {
     fn reset_at(&mut self, region: &ConvexPolygon, center: Point2<f64>, boundary_eps: f64) {
         self.center = center;
         self.constraints.clear();
-        self.theta.clear();
-        self.dirs.clear();
-        self.owner.clear();
+        self.pieces.clear();
         let v = region.vertices();
         let n = v.len();
         self.edges = n;
@@ -111,9 +115,12 @@ impl Envelope {
             if !self.closed && on_edge(k) {
                 break;
             }
-            self.theta.push(prev);
-            self.dirs.push(unit(&v[k]));
-            self.owner.push(k);
+            self.pieces.push(Piece {
+                theta: prev,
+                dir: unit(&v[k]),
+                owner: k,
+                radius: f64::NAN,
+            });
             let mut next = angle(&v[(k + 1) % n]);
             while next <= prev {
                 next += TAU;
@@ -122,18 +129,12 @@ impl Envelope {
             k = (k + 1) % n;
         }
         if self.closed {
-            self.end = self.theta[0] + TAU;
-            self.end_dir = self.dirs[0];
+            self.end = self.pieces[0].theta + TAU;
+            self.end_dir = self.pieces[0].dir;
         } else {
             self.end = prev;
             self.end_dir = unit(&v[k]);
         }
-        self.update_radii();
-    }
-
-    fn update_radii(&mut self) {
-        self.radius.clear();
-        self.radius.resize(self.theta.len(), f64::NAN);
         self.end_radius = f64::NAN;
         self.fill_radii();
     }
@@ -141,34 +142,38 @@ impl Envelope {
     /// Evaluates the radius at every breakpoint marked NaN, and at the end if it is NaN;
     /// updates the maximum.
     fn fill_radii(&mut self) {
-        let m = self.theta.len();
-        let (dirs, owner, radius) = (&self.dirs[..m], &self.owner[..m], &mut self.radius[..m]);
+        let pieces = &mut self.pieces[..];
+        let m = pieces.len();
         let mut max = 0.0_f64;
         for k in 0..m {
-            if radius[k].is_nan() {
-                let w = &dirs[k];
+            if pieces[k].radius.is_nan() {
                 let prev = if k > 0 {
-                    Some(owner[k - 1])
+                    Some(pieces[k - 1].owner)
                 } else if self.closed {
-                    Some(owner[m - 1])
+                    Some(pieces[m - 1].owner)
                 } else {
                     None
                 };
-                radius[k] = match prev {
-                    Some(o) => {
-                        Self::breakpoint_radius(&self.constraints, self.edges, owner[k], o, w)
-                    }
-                    None => self.constraints[owner[k]].rho(w),
+                let piece = &mut pieces[k];
+                piece.radius = match prev {
+                    Some(o) => Self::breakpoint_radius(
+                        &self.constraints,
+                        self.edges,
+                        piece.owner,
+                        o,
+                        &piece.dir,
+                    ),
+                    None => self.constraints[piece.owner].rho(&piece.dir),
                 };
             }
-            max = max.max(radius[k]);
+            max = max.max(pieces[k].radius);
         }
         if self.end_radius.is_nan() {
-            let w = &self.end_dir;
+            let (w, first, last) = (&self.end_dir, pieces[0].owner, pieces[m - 1].owner);
             self.end_radius = if self.closed {
-                Self::breakpoint_radius(&self.constraints, self.edges, owner[m - 1], owner[0], w)
+                Self::breakpoint_radius(&self.constraints, self.edges, last, first, w)
             } else {
-                self.constraints[owner[m - 1]].rho(w)
+                self.constraints[last].rho(w)
             };
         }
         self.max_radius = max.max(self.end_radius);
@@ -234,27 +239,44 @@ impl Envelope {
     /// splits those at the crossings; only if `c` wins somewhere does a second pass splice
     /// the new pieces in, re-evaluating the radius only at breakpoints that changed.
     pub(crate) fn insert(&mut self, c: Constraint) {
+        if self.plan_edits(&c) {
+            self.constraints.push(c);
+            self.splice();
+        }
+    }
+
+    /// [`insert`](Self::insert) with the splice as it was first written (a push per piece,
+    /// every radius left of a change and the first and the end re-evaluated): the reference
+    /// for the tests.
+    #[cfg(test)]
+    fn insert_reference(&mut self, c: Constraint) {
+        if self.plan_edits(&c) {
+            self.constraints.push(c);
+            self.splice_reference();
+        }
+    }
+
+    /// Pass one of [`insert`](Self::insert): fills `edits` with the pieces `c` undercuts,
+    /// re-split; returns whether there are any.
+    #[inline(always)]
+    fn plan_edits(&mut self, c: &Constraint) -> bool {
         if c.min_rho() >= self.max_radius {
-            return;
+            return false;
         }
         let id = self.constraints.len();
         self.edits.clear();
-        // The pieces as local slices: their pointers and lengths stay in registers across
-        // the pushes to `edits`, and indexing them below needs no bounds check.
-        let m = self.theta.len();
-        let (theta, dirs, radius, owner) = (
-            &self.theta[..m],
-            &self.dirs[..m],
-            &self.radius[..m],
-            &self.owner[..m],
-        );
+        // The pieces as a local slice: its pointer and length stay in registers across the
+        // pushes to `edits`, and indexing it below needs no bounds check.
+        let pieces = &self.pieces[..];
+        let m = pieces.len();
         let (end, end_dir, end_radius) = (self.end, self.end_dir, self.end_radius);
         let constraints = &self.constraints[..];
         let edits = &mut self.edits;
         for k in 0..m {
-            let (alpha, ua) = (theta[k], dirs[k]);
+            let (alpha, ua, r_alpha) = (pieces[k].theta, pieces[k].dir, pieces[k].radius);
             let (beta, ub, r_beta) = if k + 1 < m {
-                (theta[k + 1], dirs[k + 1], radius[k + 1])
+                let next = &pieces[k + 1];
+                (next.theta, next.dir, next.radius)
             } else {
                 (end, end_dir, end_radius)
             };
@@ -262,7 +284,7 @@ impl Envelope {
             // c is at least its closest approach, or, when the direction of that approach
             // lies outside the piece, its smaller end value (c's radius grows with the
             // angle from that direction). Either bound clearing the envelope skips the piece.
-            let top = radius[k].max(r_beta);
+            let top = r_alpha.max(r_beta);
             if c.min_rho() >= top {
                 continue;
             }
@@ -273,7 +295,7 @@ impl Envelope {
             if narrow && !holds(c.closest_direction()) && c.rho(&ua).min(c.rho(&ub)) >= top {
                 continue;
             }
-            let o = owner[k];
+            let o = pieces[k].owner;
             let other = &constraints[o];
             let mut cuts = [(alpha, ua), (beta, ub), (beta, ub), (beta, ub)];
             let mut n_cuts = 1;
@@ -326,77 +348,114 @@ impl Envelope {
                 edits.push(edit);
             }
         }
-        if self.edits.is_empty() {
-            return;
-        }
-        self.constraints.push(c);
-        self.splice();
+        !self.edits.is_empty()
     }
 
-    /// Rebuilds the pieces with `edits` spliced in (pass two of [`insert`](Self::insert)).
+    /// Rebuilds the pieces with `edits` spliced in (pass two of [`insert`](Self::insert)):
+    /// the runs of untouched pieces between edits are copied whole.
     fn splice(&mut self) {
-        let m = self.theta.len();
-        self.scratch_theta.clear();
-        self.scratch_dirs.clear();
-        self.scratch_owner.clear();
-        self.scratch_radius.clear();
-        let mut out = Pieces {
-            theta: &mut self.scratch_theta,
-            dirs: &mut self.scratch_dirs,
-            owner: &mut self.scratch_owner,
-            radius: &mut self.scratch_radius,
-        };
-        let mut edits = self.edits.iter().peekable();
+        let m = self.pieces.len();
+        let old = &self.pieces[..];
         let first_kept = self.edits[0].piece > 0;
-        let old_last = self.owner[m - 1];
-        for k in 0..m {
-            if let Some(edit) = edits.next_if(|e| e.piece == k) {
-                for &(t, w, who) in &edit.sub[..edit.len] {
-                    out.push(t, w, who, f64::NAN);
+        let old_last = old[m - 1].owner;
+        let out = &mut self.scratch;
+        out.clear();
+        let mut next = 0;
+        for edit in &self.edits {
+            copy_untouched(out, old, next, edit.piece);
+            for &(theta, dir, owner) in &edit.sub[..edit.len] {
+                // Consecutive pieces of one owner are one piece.
+                if out.last().is_none_or(|p| p.owner != owner) {
+                    out.push(Piece {
+                        theta,
+                        dir,
+                        owner,
+                        radius: f64::NAN,
+                    });
                 }
-            } else {
-                // An untouched breakpoint keeps its radius if its left neighbour did too
-                // (the first one's, the last piece, is settled below).
-                let same_left = k == 0 || out.owner.last() == Some(&self.owner[k - 1]);
-                let r = if same_left { self.radius[k] } else { f64::NAN };
-                out.push(self.theta[k], self.dirs[k], self.owner[k], r);
             }
+            next = edit.piece + 1;
         }
-        std::mem::swap(&mut self.theta, &mut self.scratch_theta);
-        std::mem::swap(&mut self.dirs, &mut self.scratch_dirs);
-        std::mem::swap(&mut self.owner, &mut self.scratch_owner);
-        std::mem::swap(&mut self.radius, &mut self.scratch_radius);
-        let last = self.owner.len() - 1;
+        copy_untouched(out, old, next, m);
+        std::mem::swap(&mut self.pieces, &mut self.scratch);
+        let last = self.pieces.len() - 1;
         let mut wrapped = false;
-        if self.closed && last > 0 && self.owner[last] == self.owner[0] {
+        if self.closed && last > 0 && self.pieces[last].owner == self.pieces[0].owner {
             // The first and last pieces wrap round into one.
-            self.theta[0] = self.theta[last] - TAU;
-            self.dirs[0] = self.dirs[last];
-            self.end = self.theta[0] + TAU;
-            self.end_dir = self.dirs[0];
-            self.theta.pop();
-            self.dirs.pop();
-            self.owner.pop();
-            self.radius.pop();
+            let (theta, dir) = (self.pieces[last].theta, self.pieces[last].dir);
+            self.pieces[0].theta = theta - TAU;
+            self.pieces[0].dir = dir;
+            self.end = self.pieces[0].theta + TAU;
+            self.end_dir = dir;
+            self.pieces.pop();
             wrapped = true;
         }
         // The first breakpoint and the end depend on the first piece's start and owner and
         // on the last piece's owner (and, closed, the end is the first breakpoint): their
         // radii are kept only if none of these changed.
-        let last_kept = self.owner[self.owner.len() - 1] == old_last;
+        let last_kept = self.pieces[self.pieces.len() - 1].owner == old_last;
         if self.closed {
             if !(first_kept && !wrapped && last_kept) {
-                self.radius[0] = f64::NAN;
+                self.pieces[0].radius = f64::NAN;
                 self.end_radius = f64::NAN;
             }
         } else {
             if !first_kept {
-                self.radius[0] = f64::NAN;
+                self.pieces[0].radius = f64::NAN;
             }
             if !last_kept {
                 self.end_radius = f64::NAN;
             }
         }
+        self.fill_radii();
+    }
+
+    /// [`splice`](Self::splice) as first written, for [`insert_reference`](Self::insert_reference).
+    #[cfg(test)]
+    fn splice_reference(&mut self) {
+        let m = self.pieces.len();
+        let mut out: Vec<Piece> = Vec::new();
+        let push = |out: &mut Vec<Piece>, p: Piece| {
+            if out.last().is_none_or(|q| q.owner != p.owner) {
+                out.push(p);
+            }
+        };
+        let mut edits = self.edits.iter().peekable();
+        for k in 0..m {
+            if let Some(edit) = edits.next_if(|e| e.piece == k) {
+                for &(theta, dir, owner) in &edit.sub[..edit.len] {
+                    let radius = f64::NAN;
+                    push(
+                        &mut out,
+                        Piece {
+                            theta,
+                            dir,
+                            owner,
+                            radius,
+                        },
+                    );
+                }
+            } else {
+                let same_left =
+                    k > 0 && out.last().map(|p| p.owner) == Some(self.pieces[k - 1].owner);
+                let mut piece = self.pieces[k];
+                if !same_left {
+                    piece.radius = f64::NAN;
+                }
+                push(&mut out, piece);
+            }
+        }
+        self.pieces = out;
+        let last = self.pieces.len() - 1;
+        if self.closed && last > 0 && self.pieces[last].owner == self.pieces[0].owner {
+            self.pieces[0].theta = self.pieces[last].theta - TAU;
+            self.pieces[0].dir = self.pieces[last].dir;
+            self.end = self.pieces[0].theta + TAU;
+            self.end_dir = self.pieces[0].dir;
+            self.pieces.pop();
+        }
+        self.pieces[0].radius = f64::NAN;
+        self.end_radius = f64::NAN;
         self.fill_radii();
     }
 
@@ -421,11 +480,11 @@ impl Envelope {
     ) -> bool {
         out.clear();
         self.plans.clear();
-        let m = self.theta.len();
+        let m = self.pieces.len();
         // Counted in f64: a tiny tolerance may ask for more vertices than `usize` holds.
         let mut total = (m + if self.closed { 0 } else { 2 }) as f64;
         for k in 0..m {
-            if let Some(branch) = self.constraints[self.owner[k]].branch() {
+            if let Some(branch) = self.constraints[self.pieces[k].owner].branch() {
                 let (start, end) = self.piece_ends(k);
                 // A piece wider than a quarter-turn about the centre may need more chords
                 // than the sagitta asks, so that each spans less than a quarter-turn and the
@@ -434,7 +493,7 @@ impl Envelope {
                 // to a multiple of the fewest that do, whose chords the finer ones
                 // subdivide: the rule holds, and the count still grows as the tolerance
                 // shrinks.
-                let wide = self.piece_end_angle(k) - self.theta[k] >= 0.5 * PI - 1e-6;
+                let wide = self.piece_end_angle(k) - self.pieces[k].theta >= 0.5 * PI - 1e-6;
                 let first = self.plans.len();
                 ArcPlan::plan_piece(branch, &start, &end, tolerance, k, &mut self.plans);
                 for j in first..self.plans.len() {
@@ -477,8 +536,11 @@ impl Envelope {
         let mut check_all = false;
         let mut plans = self.plans.iter().peekable();
         for k in 0..m {
-            push_new(out, self.point_at(&self.dirs[k], self.radius[k]));
-            if let Some(branch) = self.constraints[self.owner[k]].branch() {
+            push_new(
+                out,
+                self.point_at(&self.pieces[k].dir, self.pieces[k].radius),
+            );
+            if let Some(branch) = self.constraints[self.pieces[k].owner].branch() {
                 while let Some(plan) = plans.next_if(|p| p.piece == k) {
                     if !plan.first {
                         // The cut between two segments, on the curve.
@@ -503,9 +565,10 @@ impl Envelope {
 
     /// The exact end points of piece `k`.
     fn piece_ends(&self, k: usize) -> (Point2<f64>, Point2<f64>) {
-        let start = self.point_at(&self.dirs[k], self.radius[k]);
-        let end = if k + 1 < self.theta.len() {
-            self.point_at(&self.dirs[k + 1], self.radius[k + 1])
+        let piece = &self.pieces[k];
+        let start = self.point_at(&piece.dir, piece.radius);
+        let end = if let Some(next) = self.pieces.get(k + 1) {
+            self.point_at(&next.dir, next.radius)
         } else {
             self.point_at(&self.end_dir, self.end_radius)
         };
@@ -514,7 +577,7 @@ impl Envelope {
 
     /// The angle where piece `k` ends.
     fn piece_end_angle(&self, k: usize) -> f64 {
-        self.theta.get(k + 1).copied().unwrap_or(self.end)
+        self.pieces.get(k + 1).map_or(self.end, |p| p.theta)
     }
 
     /// Where segment `j` of the plans ends: the next segment's start, or the piece's end.
@@ -888,25 +951,27 @@ fn cosh_sinh(u: f64) -> (f64, f64) {
     ((e + 1.0) - s, s.copysign(u))
 }
 
-/// The pieces being built by [`Envelope::splice`].
-struct Pieces<'a> {
-    theta: &'a mut Vec<f64>,
-    dirs: &'a mut Vec<Vector2<f64>>,
-    owner: &'a mut Vec<usize>,
-    radius: &'a mut Vec<f64>,
-}
-
-impl Pieces<'_> {
-    /// Starts a piece of `who` at angle `t` (direction `w`, envelope radius `r` there, NaN
-    /// if unknown), unless `who` owns the last one.
-    #[inline]
-    fn push(&mut self, t: f64, w: Vector2<f64>, who: usize, r: f64) {
-        if self.owner.last() != Some(&who) {
-            self.theta.push(t);
-            self.dirs.push(w);
-            self.owner.push(who);
-            self.radius.push(r);
+/// Appends the untouched pieces `from..to` of `old` to `out` as [`Envelope::splice`]
+/// rebuilds them: a piece keeps its start radius if its left neighbour is unchanged, which
+/// holds inside the run and, for the run's first piece, if `out` ends with the owner of
+/// `old[from − 1]` (the very first piece is settled by the caller). A piece whose owner
+/// already ends `out` merges into it, as in every push; consecutive pieces of `old` have
+/// different owners, so only the run's first could.
+#[inline]
+fn copy_untouched(out: &mut Vec<Piece>, old: &[Piece], mut from: usize, to: usize) {
+    while from < to {
+        let same_left = from == 0 || out.last().is_some_and(|p| p.owner == old[from - 1].owner);
+        if out.last().is_some_and(|p| p.owner == old[from].owner) {
+            from += 1;
+            continue;
         }
+        let mut first = old[from];
+        if !same_left {
+            first.radius = f64::NAN;
+        }
+        out.push(first);
+        out.extend_from_slice(&old[from + 1..to]);
+        return;
     }
 }
 
@@ -980,9 +1045,8 @@ mod tests {
             let q = Point2::new(q.0, q.1);
             env.insert(Constraint::guaranteed(&c, 0.15, &q, r).unwrap());
         }
-        for k in 0..env.theta.len() {
-            let t = env.theta[k];
-            assert!((env.radius[k] - env.radius_at(t)).abs() < 1e-9);
+        for p in &env.pieces {
+            assert!((p.radius - env.radius_at(p.theta)).abs() < 1e-9);
         }
         let mut out = Vec::new();
         env.polygon(1e-4, usize::MAX, &mut out);
@@ -1059,10 +1123,11 @@ mod tests {
     /// radii of [`Envelope::splice`] must equal, bit for bit.
     fn recomputed(env: &Envelope) -> (Vec<f64>, f64, f64) {
         let mut fresh = env.clone();
-        fresh.radius.iter_mut().for_each(|r| *r = f64::NAN);
+        fresh.pieces.iter_mut().for_each(|p| p.radius = f64::NAN);
         fresh.end_radius = f64::NAN;
         fresh.fill_radii();
-        (fresh.radius, fresh.end_radius, fresh.max_radius)
+        let radius = fresh.pieces.iter().map(|p| p.radius).collect();
+        (radius, fresh.end_radius, fresh.max_radius)
     }
 
     /// [`ArcPlan::push_points`] as written before its points were computed two lanes at a
@@ -1118,11 +1183,11 @@ mod tests {
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
 
-        /// After every insertion the radii that [`Envelope::splice`] kept (and the end's)
-        /// equal those recomputed from scratch, bit for bit, and the breakpoints match the
-        /// brute-force minimum.
+        /// After every insertion the pieces equal those of the reference splice, the radii
+        /// that [`Envelope::splice`] kept (and the end's) equal those recomputed from
+        /// scratch, bit for bit, and the breakpoints match the brute-force minimum.
         #[test]
-        fn kept_radii_equal_recomputed_ones(
+        fn spliced_pieces_equal_the_reference_and_kept_radii_are_exact(
             (cx, cy) in (0.0..4.0f64, 0.0..4.0f64),
             sites in proptest::collection::vec((-1.0..5.0f64, -1.0..5.0f64, 0.0..0.3f64), 1..16),
             ri in 0.0..0.2f64,
@@ -1135,6 +1200,7 @@ mod tests {
             let c = if corner { Point2::new(cx, 0.0) } else { Point2::new(cx, cy) };
             let mut env = Envelope::default();
             env.reset(&region, c, 1e-12);
+            let mut reference = env.clone();
             for (x, y, rj) in sites {
                 let q = Point2::new(x, y);
                 let constraint = if dual {
@@ -1144,16 +1210,27 @@ mod tests {
                 };
                 let Some(constraint) = constraint else { continue };
                 env.insert(constraint);
+                reference.insert_reference(constraint);
+                // The same pieces as the reference splice's, bit for bit.
+                let bits = |e: &Envelope| {
+                    let pieces = e.pieces.iter().map(|p| {
+                        let t = |x: f64| x.to_bits();
+                        (t(p.theta), t(p.dir.x), t(p.dir.y), p.owner, t(p.radius))
+                    });
+                    let end = [e.end, e.end_dir.x, e.end_dir.y, e.end_radius, e.max_radius];
+                    (pieces.collect::<Vec<_>>(), end.map(f64::to_bits))
+                };
+                proptest::prop_assert_eq!(bits(&env), bits(&reference));
                 let (radius, end_radius, max_radius) = recomputed(&env);
                 proptest::prop_assert_eq!(
                     radius.iter().map(|r| r.to_bits()).collect::<Vec<_>>(),
-                    env.radius.iter().map(|r| r.to_bits()).collect::<Vec<_>>()
+                    env.pieces.iter().map(|p| p.radius.to_bits()).collect::<Vec<_>>()
                 );
                 proptest::prop_assert_eq!(end_radius.to_bits(), env.end_radius.to_bits());
                 proptest::prop_assert_eq!(max_radius.to_bits(), env.max_radius.to_bits());
-                for k in 0..env.theta.len() {
-                    let r = env.radius_at(env.theta[k]);
-                    proptest::prop_assert!((env.radius[k] - r).abs() <= 1e-9 * (1.0 + r));
+                for p in &env.pieces {
+                    let r = env.radius_at(p.theta);
+                    proptest::prop_assert!((p.radius - r).abs() <= 1e-9 * (1.0 + r));
                 }
             }
         }
