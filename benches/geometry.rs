@@ -78,10 +78,19 @@ fn partitions(c: &mut Criterion) {
         let (region, disks) = scenario(n);
         let sites: Vec<_> = disks.iter().map(Disk::center).collect();
         let mut p = Partitioner::new();
+        // A new partitioner each time: a new triangulation (the kept one is only repaired,
+        // see `lloyd_step` in benches/coverage.rs for a moving team).
         group.bench_with_input(BenchmarkId::new("voronoi", n), &n, |b, _| {
-            b.iter(|| black_box(p.voronoi_cells(&region, &sites).expect("ok")))
+            b.iter(|| {
+                black_box(
+                    Partitioner::new()
+                        .voronoi_cells(&region, &sites)
+                        .expect("ok"),
+                )
+            })
         });
-        // As a planner calls it every step: into the previous step's cells.
+        // As a planner calls it every step: into the previous step's cells, here for sites
+        // that stayed put (the kept triangulation needs no flip).
         let mut cells = Vec::new();
         group.bench_with_input(BenchmarkId::new("voronoi_into", n), &n, |b, _| {
             b.iter(|| {
