@@ -884,6 +884,28 @@ impl ArcPlan {
         (out, plans.len())
     }
 
+    /// The arcs that need no table: none for fewer than two chords, the one mid-parameter
+    /// point (pushed) for two chords of an unmeasured width; else the chord count, the
+    /// parameter step and the block length for the table.
+    fn short_or_steps(
+        &self,
+        branch: &super::constraint::Branch,
+        out: &mut Vec<Point2<f64>>,
+    ) -> Option<(usize, f64, usize)> {
+        let n = self.chords as usize;
+        if n < 2 {
+            return None;
+        }
+        if n == 2 && self.width.is_nan() {
+            // The mid-parameter point: cosh t_m = (cosh t0 + cosh t1) / (2 cosh((t1 − t0)/2)),
+            // and likewise sinh t_m.
+            let k = 0.5 / self.cosh_half;
+            out.push(branch.point_from((self.c0 + self.c1) * k, (self.s0 + self.s1) * k));
+            return None;
+        }
+        Some((n, self.width() / self.chords, BLOCK.min(n - 1)))
+    }
+
     /// Appends the interior points, at $t_0 + k\Delta$ for $k = 1, \dots,$ `chords` − 1.
     ///
     /// Every `BLOCK` points an anchor, $(\cosh, \sinh)$ of $t_0 + k\Delta$, is computed
@@ -897,19 +919,9 @@ impl ArcPlan {
         branch: &super::constraint::Branch,
         out: &mut Vec<Point2<f64>>,
     ) {
-        let n = self.chords as usize;
-        if n < 2 {
+        let Some((n, step, len)) = self.short_or_steps(branch, out) else {
             return;
-        }
-        if n == 2 && self.width.is_nan() {
-            // The mid-parameter point: cosh t_m = (cosh t0 + cosh t1) / (2 cosh((t1 − t0)/2)),
-            // and likewise sinh t_m.
-            let k = 0.5 / self.cosh_half;
-            out.push(branch.point_from((self.c0 + self.c1) * k, (self.s0 + self.s1) * k));
-            return;
-        }
-        let step = self.width() / self.chords;
-        let len = BLOCK.min(n - 1);
+        };
         // The table by doubling: entries f+1..2f are entries 1..f turned by f·Δ (each
         // entry a handful of roundings from the exact one). Each entry is held in both
         // lanes of a pair, so that a point below is two packed products and two packed
@@ -1156,17 +1168,9 @@ mod tests {
         branch: &super::super::constraint::Branch,
         out: &mut Vec<Point2<f64>>,
     ) {
-        let n = plan.chords as usize;
-        if n < 2 {
+        let Some((n, step, len)) = plan.short_or_steps(branch, out) else {
             return;
-        }
-        if n == 2 && plan.width.is_nan() {
-            let k = 0.5 / plan.cosh_half;
-            out.push(branch.point_from((plan.c0 + plan.c1) * k, (plan.s0 + plan.s1) * k));
-            return;
-        }
-        let step = plan.width() / plan.chords;
-        let len = BLOCK.min(n - 1);
+        };
         let mut ch = [1.0; BLOCK + 1];
         let mut sh = [0.0; BLOCK + 1];
         (ch[1], sh[1]) = cosh_sinh(step);
