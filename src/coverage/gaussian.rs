@@ -222,6 +222,27 @@ pub(crate) struct WhitenedMoments {
     pub(crate) central: Matrix2<f64>,
 }
 
+/// A lower bound on $|z|^2$ over the triangle `p`: 0 if the origin may lie in it, else the
+/// squared distance to its nearest edge, a little less for rounding.
+fn min_norm_squared(p: &[Point2<f64>; 3]) -> f64 {
+    let side = |a: &Point2<f64>, b: &Point2<f64>| a.x * b.y - a.y * b.x;
+    let s = [side(&p[0], &p[1]), side(&p[1], &p[2]), side(&p[2], &p[0])];
+    // All of one sign, or a zero: the origin inside or on the boundary (to rounding).
+    if s.iter().all(|&c| c >= 0.0) || s.iter().all(|&c| c <= 0.0) {
+        return 0.0;
+    }
+    let to_edge = |a: &Point2<f64>, b: &Point2<f64>| {
+        let e = b - a;
+        let t = (-a.coords.dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+        (a.coords + e * t).norm_squared()
+    };
+    let d = to_edge(&p[0], &p[1])
+        .min(to_edge(&p[1], &p[2]))
+        .min(to_edge(&p[2], &p[0]));
+    // NaN (a zero-length edge, whose clamp is NaN) falls back to no relief.
+    if d.is_nan() { 0.0 } else { d * (1.0 - 1e-9) }
+}
+
 /// `None` for a degenerate triangle or one whose mass underflows to zero.
 pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<WhitenedMoments>> {
     let mut p = *z;
@@ -239,6 +260,9 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
         .norm_squared()
         .max(p1.coords.norm_squared())
         .max(p2.coords.norm_squared());
+    // The weight varies over the triangle by at most this factor (largest over smallest):
+    // far from the mean both ends are tiny, and only their ratio bounds a piece's share.
+    let spread = (0.5 * (r2max - min_norm_squared(&[p0, p1, p2]))).exp();
     // A sliver's area is only known from its coordinates to about 8ε·c·W/(2·area) (c the
     // coordinates' size, W the width): no rule can do better, so the tolerance is floored
     // there. Its share of a cell's moments is at that same rounding level.
@@ -266,10 +290,13 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
             ])
         };
         // The piece is a share f = width/full width of the area, so its integrals are at most
-        // f·e^{r²max/2} times the triangle's: it may have that much more relative error, which
-        // keeps a sliver's rounding noise (its height is a difference of nearly equal lines)
-        // from stalling the rule while the triangle's error stays within rel_tol.
-        let share = (x1 - x0) / (p2.x - p0.x) * (0.5 * r2max).exp();
+        // f·s times the triangle's, s = e^{(r²max − r²min)/2} the weight's spread over the
+        // triangle: it may have that much more relative error, which keeps a sliver's
+        // rounding noise (its height is a difference of nearly equal lines) from stalling the
+        // rule while the triangle's error stays within rel_tol. (Bounding the spread by
+        // e^{r²max/2}, as before, gave no relief far from the mean, where a sliver's noise
+        // then stalled the rule: 8.5σ out, a piece 6e-10 wide with a slope of 8e7.)
+        let share = (x1 - x0) / (p2.x - p0.x) * spread;
         let tol = (0.5 * rel_tol / share).max(rel_tol);
         let r = quadrature::integrate(strip, x0, x1, tol, scales)?;
         for (t, v) in total.iter_mut().zip(r) {
@@ -277,12 +304,11 @@ pub(crate) fn whitened_moments(z: &Triangle, rel_tol: f64) -> Result<Option<Whit
         }
         Ok(())
     };
-    // A piece is a share (its width / the triangle's) of the area, with weight within a
-    // factor e^{r²max/2} of the rest: one far thinner than the tolerance, or at the rounding
+    // A piece is a share (its width / the triangle's) of the area, with weight within the
+    // factor `spread` of the rest: one far thinner than the tolerance, or at the rounding
     // level of the x-coordinates, is dropped, since its steep edge would only feed rounding
     // noise to the quadrature (which then cannot converge).
-    let negligible =
-        (1e-3 * rel_tol * (-0.5 * r2max).exp()).max(64.0 * f64::EPSILON) * (p2.x - p0.x);
+    let negligible = (1e-3 * rel_tol / spread).max(64.0 * f64::EPSILON) * (p2.x - p0.x);
     if p1.x - p0.x > negligible {
         let s = (p1.y - p0.y) / (p1.x - p0.x);
         piece(p0.x, p1.x, &|x| p0.y + (x - p0.x) * s)?;
@@ -390,6 +416,67 @@ mod serde_repr {
 mod tests {
     use super::*;
     use crate::coverage::quadrature::KRONROD_WEIGHTS;
+
+    /// `whitened_moments` of the triangle against the one-pass boundary route (Green's
+    /// theorem, an independent method), about the triangle's vertex average.
+    fn assert_fan_matches_boundary(t: [Point2<f64>; 3]) {
+        let fan = whitened_moments(&t, 1e-10)
+            .expect("the fan converges")
+            .expect("a mass");
+        let ccw = if (t[1] - t[0]).perp(&(t[2] - t[0])) > 0.0 {
+            t
+        } else {
+            [t[0], t[2], t[1]]
+        };
+        let o = Point2::from((t[0].coords + t[1].coords + t[2].coords) / 3.0);
+        let reference =
+            crate::coverage::gaussian_boundary::boundary_moments(3, |k| ccw[k], o, 1e-10)
+                .expect("the boundary route certifies");
+        assert!(
+            (fan.mass - reference.mass).abs() <= 1e-9 * reference.mass,
+            "{t:?}: mass {:e} vs {:e}",
+            fan.mass,
+            reference.mass
+        );
+        let size = (t[1] - t[0]).norm().max((t[2] - t[0]).norm());
+        assert!(
+            (fan.centroid - reference.centroid).norm() <= 1e-9 * size,
+            "{t:?}: centroid {} vs {}",
+            fan.centroid,
+            reference.centroid
+        );
+    }
+
+    /// A fan triangle of a planner's cell 8.5σ from the mean, with a piece 6e-10 wide under
+    /// an edge of slope 8e7: the piece's rounding noise (3e-6 of its height) stalled the
+    /// quadrature, since its tolerance was relaxed by e^{r²max/2} (no relief that far out)
+    /// instead of the weight's spread over the triangle.
+    #[test]
+    fn a_far_sliver_piece_converges() {
+        assert_fan_matches_boundary([
+            Point2::new(8.570092090097551, 1.9967049145488474),
+            Point2::new(8.472324174502889, 1.935963338669472),
+            Point2::new(8.472324175119562, 1.8879831126945927),
+        ]);
+    }
+
+    proptest::proptest! {
+        /// Triangles 3σ to 9σ from the mean with a sliver piece: two vertices 1e-12 to 1e-6
+        /// apart in x, far apart in y.
+        #[test]
+        fn far_sliver_triangles_converge(
+            r in 3.0f64..9.0,
+            angle in 0.0f64..std::f64::consts::TAU,
+            gap in -12.0f64..-6.0,
+            h in 0.01f64..0.1,
+            (dx, dy) in (0.02f64..0.1, -0.1f64..0.1),
+        ) {
+            let p0 = Point2::new(r * angle.cos(), r * angle.sin());
+            let p1 = p0 + nalgebra::Vector2::new(10f64.powf(gap), h);
+            let p2 = p0 + nalgebra::Vector2::new(dx, dy);
+            assert_fan_matches_boundary([p0, p1, p2]);
+        }
+    }
 
     #[test]
     fn inner_moments_agree_across_branches() {
