@@ -380,9 +380,13 @@ pub(crate) fn boundary(
     let mut sums = Sums::default();
     for j in 0..n {
         if let Some(e) = edge(j) {
-            let (v, err, abs) =
-                quadrature::integrate_with_error(|s| Ok(e.integrands(s)), 0.0, e.len, t, [0.0; K])
-                    .ok()?;
+            let (v, err, abs) = quadrature::try_integrate_with_error(
+                |s| Ok(e.integrands(s)),
+                0.0,
+                e.len,
+                t,
+                [0.0; K],
+            )?;
             sums.add(&e, &v, &err, &abs);
         }
     }

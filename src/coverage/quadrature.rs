@@ -128,7 +128,7 @@ where
 /// [`integrate`], also returning the summed error estimates and integrals of |f| per
 /// component.
 pub(crate) fn integrate_with_error<const N: usize, F>(
-    mut f: F,
+    f: F,
     a: f64,
     b: f64,
     rel_tol: f64,
@@ -137,10 +137,55 @@ pub(crate) fn integrate_with_error<const N: usize, F>(
 where
     F: FnMut(f64) -> Result<[f64; N]>,
 {
+    adapt(f, a, b, rel_tol, scales).map_err(|failure| match failure {
+        Failure::Integrand(e) => e,
+        Failure::Stalled => Error::NoConvergence {
+            what: "adaptive Gauss–Kronrod quadrature".into(),
+            reason: format!(
+                "relative tolerance {rel_tol:e} not reached with {MAX_INTERVALS} intervals"
+            ),
+        },
+    })
+}
+
+/// [`integrate_with_error`] for a caller with another route to fall back on: `None` where
+/// it would fail, and nothing allocated for the error.
+pub(crate) fn try_integrate_with_error<const N: usize, F>(
+    f: F,
+    a: f64,
+    b: f64,
+    rel_tol: f64,
+    scales: [f64; N],
+) -> Option<([f64; N], [f64; N], [f64; N])>
+where
+    F: FnMut(f64) -> Result<[f64; N]>,
+{
+    adapt(f, a, b, rel_tol, scales).ok()
+}
+
+/// Why [`adapt`] stopped without an answer.
+enum Failure {
+    /// The integrand failed.
+    Integrand(Error),
+    /// The tolerance needs more than [`MAX_INTERVALS`] intervals.
+    Stalled,
+}
+
+/// The bisection behind [`integrate_with_error`].
+fn adapt<const N: usize, F>(
+    mut f: F,
+    a: f64,
+    b: f64,
+    rel_tol: f64,
+    scales: [f64; N],
+) -> std::result::Result<([f64; N], [f64; N], [f64; N]), Failure>
+where
+    F: FnMut(f64) -> Result<[f64; N]>,
+{
     if b <= a {
         return Ok(([0.0; N], [0.0; N], [0.0; N]));
     }
-    let first = apply_rule(&mut f, a, b)?;
+    let first = apply_rule(&mut f, a, b).map_err(Failure::Integrand)?;
     let tol = rel_tol.max(ROUNDOFF_FLOOR);
     // Most calls converge on the first rule: answer before setting up the interval table,
     // whose initialisation (64 pieces) would otherwise dominate short integrals.
@@ -182,15 +227,10 @@ where
         let p = pieces[worst];
         let mid = 0.5 * (p.a + p.b);
         if count >= MAX_INTERVALS || mid <= p.a || mid >= p.b {
-            return Err(Error::NoConvergence {
-                what: "adaptive Gauss–Kronrod quadrature".into(),
-                reason: format!(
-                    "relative tolerance {rel_tol:e} not reached with {MAX_INTERVALS} intervals"
-                ),
-            });
+            return Err(Failure::Stalled);
         }
-        pieces[worst] = apply_rule(&mut f, p.a, mid)?;
-        pieces[count] = apply_rule(&mut f, mid, p.b)?;
+        pieces[worst] = apply_rule(&mut f, p.a, mid).map_err(Failure::Integrand)?;
+        pieces[count] = apply_rule(&mut f, mid, p.b).map_err(Failure::Integrand)?;
         count += 1;
     }
 }
