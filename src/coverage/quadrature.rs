@@ -133,7 +133,7 @@ pub(crate) fn integrate_with_error<const N: usize, F>(
     b: f64,
     rel_tol: f64,
     scales: [f64; N],
-) -> Result<([f64; N], [f64; N], [f64; N])>
+) -> Result<Integrals<N>>
 where
     F: FnMut(f64) -> Result<[f64; N]>,
 {
@@ -156,12 +156,15 @@ pub(crate) fn try_integrate_with_error<const N: usize, F>(
     b: f64,
     rel_tol: f64,
     scales: [f64; N],
-) -> Option<([f64; N], [f64; N], [f64; N])>
+) -> Option<Integrals<N>>
 where
     F: FnMut(f64) -> Result<[f64; N]>,
 {
     adapt(f, a, b, rel_tol, scales).ok()
 }
+
+/// The integrals, their error estimates and the integrals of |f|, per component.
+type Integrals<const N: usize> = ([f64; N], [f64; N], [f64; N]);
 
 /// Why [`adapt`] stopped without an answer.
 enum Failure {
@@ -178,7 +181,7 @@ fn adapt<const N: usize, F>(
     b: f64,
     rel_tol: f64,
     scales: [f64; N],
-) -> std::result::Result<([f64; N], [f64; N], [f64; N]), Failure>
+) -> std::result::Result<Integrals<N>, Failure>
 where
     F: FnMut(f64) -> Result<[f64; N]>,
 {
