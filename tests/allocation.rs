@@ -126,8 +126,8 @@ fn step_into_allocations<P: Planner>(mut planner: P, input: &StepInput) -> usize
 
 /// Stepping into a reused output allocates nothing once warm (with `parallel`, the fork-join
 /// collects into fresh vectors). For `GuaranteedCoverage` at 200 robots, cells still grow
-/// past their largest size so far now and then after 40 steps (six reallocations in ten
-/// steps, measured): checked at 8 and 32.
+/// past their largest size so far now and then after 40 steps (up to six reallocations in
+/// one of ten steps, measured; docs/performance.md has a longer run): checked at 8 and 32.
 #[test]
 fn steady_step_into_allocates_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
