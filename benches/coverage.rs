@@ -99,16 +99,21 @@ fn lloyd_scenario(n: usize) -> (ConvexPolygon, Vec<Point2<f64>>, Gaussian) {
     let side = (n as f64).sqrt();
     let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(side, side))
         .expect("valid square");
-    let mut rng = rand::rngs::StdRng::seed_from_u64(n as u64);
-    let sites = (0..n)
-        .map(|_| Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side)))
-        .collect();
+    let sites = random_sites(n, side, n as u64);
     let density = Gaussian::isotropic(
         Point2::new(0.2 * side, 0.2 * side),
         12.5_f64.sqrt() * side / 10.0,
     )
     .expect("valid");
     (region, sites, density)
+}
+
+/// `n` uniform random points in the square [0, side]², from `seed`.
+fn random_sites(n: usize, side: f64, seed: u64) -> Vec<Point2<f64>> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side)))
+        .collect()
 }
 
 /// The sites after `steps` Lloyd iterations from `sites` (each to its cell's centroid under
@@ -146,11 +151,7 @@ fn lloyd_step(c: &mut Criterion) {
     for n in [100, 1_000, 10_000] {
         let (region, random, density) = lloyd_scenario(n);
         let (a, b) = lloyd_iterates(&region, &random, &density, 30);
-        let side = (n as f64).sqrt();
-        let mut rng = rand::rngs::StdRng::seed_from_u64(n as u64 + 1);
-        let other: Vec<Point2<f64>> = (0..n)
-            .map(|_| Point2::new(rng.random_range(0.0..side), rng.random_range(0.0..side)))
-            .collect();
+        let other = random_sites(n, (n as f64).sqrt(), n as u64 + 1);
         let mut p = Partitioner::new();
         let mut cells: Vec<Cell> = Vec::new();
         let mut out: Vec<Moments> = Vec::with_capacity(n);

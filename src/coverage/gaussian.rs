@@ -225,8 +225,7 @@ pub(crate) struct WhitenedMoments {
 /// A lower bound on $|z|^2$ over the triangle `p`: 0 if the origin may lie in it, else the
 /// squared distance to its nearest edge, a little less for rounding.
 fn min_norm_squared(p: &[Point2<f64>; 3]) -> f64 {
-    let side = |a: &Point2<f64>, b: &Point2<f64>| a.x * b.y - a.y * b.x;
-    let s = [side(&p[0], &p[1]), side(&p[1], &p[2]), side(&p[2], &p[0])];
+    let s = [(0, 1), (1, 2), (2, 0)].map(|(i, j)| p[i].coords.perp(&p[j].coords));
     // All of one sign, or a zero: the origin inside or on the boundary (to rounding).
     if s.iter().all(|&c| c >= 0.0) || s.iter().all(|&c| c <= 0.0) {
         return 0.0;

@@ -94,9 +94,9 @@ pub(crate) struct ClipBuffers {
 /// cocircular sites admit two Delaunay triangulations may the choice differ, and then the
 /// cells agree to rounding.
 ///
-/// Returns `false`, with `cells` untouched, when the triangulation cannot be used: no
-/// triangles (collinear sites, or fewer than three), a site in no triangle (`delaunator`
-/// drops repeated and nearly repeated sites), or an invalid triangulation (see above).
+/// Returns `false`, with `cells` untouched, when the triangulation cannot be used: a site in
+/// no triangle (`delaunator` drops repeated and nearly repeated sites), or an invalid
+/// triangulation (see above). (Collinear or too few sites triangulate with the corners.)
 pub(crate) fn voronoi_into(
     region: &ConvexPolygon,
     sites: &[Point2<f64>],
@@ -130,9 +130,8 @@ pub(crate) fn voronoi_into(
         certify(region, &all, &mut fresh, merge_eps2, buffers).then_some(fresh)
     });
     // Room for the shorter moves of a later repair, so that taking them allocates nothing.
-    buffers
-        .between
-        .reserve(all.len().saturating_sub(buffers.between.len()));
+    buffers.between.clear();
+    buffers.between.reserve(all.len());
     buffers.sites = all;
     let Some(t) = t else {
         return false;

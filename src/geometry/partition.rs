@@ -747,7 +747,7 @@ impl Partitioner {
         if voronoi_into(region, sites, &mut self.clip, out) {
             return Ok(());
         }
-        // Repeated sites: report them. Collinear or nearly coincident ones: plain clipping.
+        // Repeated sites: report them. Nearly coincident ones: plain clipping.
         check_distinct(region, sites.iter().copied())?;
         let tree = point_tree(sites.iter().copied());
         clip_nearest_first(region, sites, &tree, &mut self.clip, out);
