@@ -213,6 +213,13 @@ fn fine_tolerance(c: &mut Criterion) {
                 black_box(&cells);
             })
         });
+        // Every dgV cell's diameter (the centroid error bound's), hundreds of vertices each.
+        if n <= 1_000 {
+            let dual = p.dual_guaranteed_cells(&region, &disks, FINE).expect("ok");
+            group.bench_with_input(BenchmarkId::new("dual_diameters", n), &n, |b, _| {
+                b.iter(|| black_box(&dual).iter().map(|c| c.diameter()).sum::<f64>())
+            });
+        }
     }
     group.finish();
 }

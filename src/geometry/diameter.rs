@@ -1,6 +1,7 @@
 //! The diameter of a finite point set: the convex hull ([`super::hull`]) and its antipodal
-//! pairs (rotating calipers), in O(n log n) and without allocating for up to
-//! [`ON_STACK`] points.
+//! pairs (rotating calipers), in O(n log n). Up to [`ON_STACK`] points the work happens in
+//! stack buffers; larger sets (cells sampled at a fine arc tolerance have hundreds of
+//! vertices) use buffers kept per thread, so that a planner's steady step does not allocate.
 //!
 //! The largest distance between two points of a set is attained between two hull vertices
 //! that are antipodal (they admit parallel supporting lines). Walking the hull's edges in
@@ -12,25 +13,59 @@
 //! a comparison decided by rounding only ever passes over a pair that ties with one it looks
 //! at (tested against all pairs).
 
+use std::cell::RefCell;
+
 use nalgebra::Point2;
 
 use super::hull::{monotone_chain_into, sort_unique};
 use super::polygon::cross;
 
-/// Point sets up to this size are handled in stack buffers; larger ones take all pairs.
+/// Point sets up to this size are handled in stack buffers; larger ones in [`SCRATCH`].
 const ON_STACK: usize = 96;
+
+thread_local! {
+    /// The sorted copy (n points) then the hull (2n) of sets larger than [`ON_STACK`], kept
+    /// between calls.
+    static SCRATCH: RefCell<Vec<Point2<f64>>> = const { RefCell::new(Vec::new()) };
+}
 
 /// The largest distance between two of `points` (0 for fewer than two).
 pub(crate) fn point_set_diameter(points: &[Point2<f64>]) -> f64 {
     let n = points.len();
-    if n <= 8 || n > ON_STACK {
+    if n <= 8 {
         return all_pairs(points);
     }
-    let mut sorted = [Point2::origin(); ON_STACK];
-    sorted[..n].copy_from_slice(points);
-    let unique = sort_unique(&mut sorted[..n]);
-    let mut hull = [Point2::origin(); 2 * ON_STACK];
-    let h = monotone_chain_into(&sorted[..unique], &mut hull);
+    if n <= ON_STACK {
+        let mut sorted = [Point2::origin(); ON_STACK];
+        let mut hull = [Point2::origin(); 2 * ON_STACK];
+        return hull_diameter(points, &mut sorted[..n], &mut hull[..2 * n]);
+    }
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut scratch) => {
+            scratch.clear();
+            scratch.resize(3 * n, Point2::origin());
+            let (sorted, hull) = scratch.split_at_mut(n);
+            hull_diameter(points, sorted, hull)
+        }
+        // Only a re-entrant call (none exists) could find the buffers taken.
+        Err(_) => {
+            let mut scratch = vec![Point2::origin(); 3 * n];
+            let (sorted, hull) = scratch.split_at_mut(n);
+            hull_diameter(points, sorted, hull)
+        }
+    })
+}
+
+/// The diameter from the hull of `points`, with `sorted` (as long as `points`) and `hull`
+/// (twice as long) as working space.
+fn hull_diameter(
+    points: &[Point2<f64>],
+    sorted: &mut [Point2<f64>],
+    hull: &mut [Point2<f64>],
+) -> f64 {
+    sorted.copy_from_slice(points);
+    let unique = sort_unique(sorted);
+    let h = monotone_chain_into(&sorted[..unique], hull);
     if h < 3 {
         return all_pairs(&hull[..h]);
     }
@@ -84,6 +119,25 @@ mod tests {
         #[test]
         fn equals_all_pairs_on_random_sets(p in points(120)) {
             prop_assert_eq!(point_set_diameter(&p), all_pairs(&p));
+        }
+
+        /// Sets beyond the stack buffers, as fine-tolerance cells have: scattered points
+        /// and a jittered circle of hundreds of points.
+        #[test]
+        fn equals_all_pairs_on_large_sets(
+            p in points(1500),
+            n in 97usize..1200,
+            jitter in 0.0..1e-9_f64,
+        ) {
+            prop_assert_eq!(point_set_diameter(&p), all_pairs(&p));
+            let round: Vec<Point2<f64>> = (0..n)
+                .map(|k| {
+                    let t = std::f64::consts::TAU * k as f64 / n as f64;
+                    let r = 1.0 + jitter * ((k * 7919) % 13) as f64;
+                    Point2::new(r * t.cos(), r * t.sin())
+                })
+                .collect();
+            prop_assert_eq!(point_set_diameter(&round), all_pairs(&round));
         }
 
         /// Cells' shapes: points on a circle (every pair of opposite points ties), with
