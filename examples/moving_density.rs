@@ -15,14 +15,13 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use coverage_control::Result;
-use coverage_control::coverage::{Gaussian, coverage_cost};
+use coverage_control::coverage::Gaussian;
 use coverage_control::estimation::{RangeBearing, Unicycle};
-use coverage_control::geometry::{ConvexPolygon, Partitioner};
+use coverage_control::geometry::ConvexPolygon;
 use coverage_control::planner::{
-    GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions, Planner, RobotInput,
-    StepInput,
+    GuaranteedCoverage, GuaranteedCoverageOptions, Lloyd, LloydOptions, Planner,
 };
-use coverage_control::sim::World;
+use coverage_control::sim::{TrueVoronoi, World};
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 
 /// Follows a Gaussian peak that circles a 10 m × 10 m region, with Lloyd and with the
@@ -106,32 +105,22 @@ fn follow<P: Planner>(
             (0..4).map(move |j| Point2::new(1.25 + 2.5 * i as f64, 1.25 + 2.5 * j as f64))
         })
         .collect();
-    let mut world = World::new(region.clone(), landmarks, motion, sensor, args.seed)?;
+    let mut world = World::new(region, landmarks, motion, sensor, args.seed)?;
     for (id, pose) in start_poses(args.robots).into_iter().enumerate() {
         world.add_robot(id as u32, pose)?;
     }
-    let mut partitioner = Partitioner::new();
+    let mut truth = TrueVoronoi::new();
     let mut odometry = vec![Vector2::zeros(); args.robots];
     let (mut errors, mut costs) = (Vec::new(), Vec::new());
     for k in 0..args.steps {
         let t = k as f64 * DT;
         let density = Gaussian::isotropic(peak(args, t), args.sigma)?;
         set_density(&mut planner, density)?;
-        let robots = planner
-            .robot_ids()
-            .into_iter()
-            .zip(world.sense())
-            .zip(&odometry)
-            .map(|((id, observations), u)| RobotInput {
-                observations,
-                ..RobotInput::new(id, *u)
-            })
-            .collect();
-        let out = planner.step(&StepInput { dt: DT, robots })?;
-        let truth = world.positions();
-        let cells = partitioner.voronoi_cells(&region, &truth)?;
-        costs.push(coverage_cost(&cells, &truth, &density)?);
-        let mean = truth.iter().map(|p| p.coords).sum::<Vector2<f64>>() / truth.len() as f64;
+        let out = planner.step(&world.sensed_input(DT, &odometry)?)?;
+        costs.push(truth.measure(&world, &density)?);
+        let positions = world.positions();
+        let mean =
+            positions.iter().map(|p| p.coords).sum::<Vector2<f64>>() / positions.len() as f64;
         errors.push((mean - peak(args, t).coords).norm());
         odometry = world.advance(&out.commands, DT)?;
     }

@@ -4,14 +4,13 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use coverage_control::coverage::{Density, coverage_cost};
 use coverage_control::estimation::uncertainty_radius;
-use coverage_control::geometry::{Cell, ConvexPolygon, Partitioner};
+use coverage_control::geometry::{Cell, ConvexPolygon};
 use coverage_control::planner::{
     AgentOptions, AgentOutput, DiskMessage, Localization, LocalizationInput, Planner, RobotId,
-    RobotInput, RobotReport, StepInput,
+    RobotReport,
 };
-use coverage_control::sim::{History, Scenario, StepRecord, World};
+use coverage_control::sim::{History, Scenario, StepRecord, TrueVoronoi};
 use indicatif::ProgressBar;
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
@@ -174,62 +173,14 @@ fn extent(cell: &Cell, centre: &Point2<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The truth of one step: true Voronoi cells into `cells`, the true cost.
-struct Truth {
-    partitioner: Partitioner,
-    cells: Vec<Cell>,
-}
-
-impl Truth {
-    fn new() -> Self {
-        Self {
-            partitioner: Partitioner::new(),
-            cells: Vec::new(),
-        }
-    }
-
-    fn measure<D: Density + ?Sized>(&mut self, world: &World, density: &D) -> AnyResult<f64> {
-        let truth = world.positions();
-        self.partitioner
-            .voronoi_cells_into(world.region(), &truth, &mut self.cells)?;
-        Ok(coverage_cost(&self.cells, &truth, density)?)
-    }
-}
-
-/// The record of one step, as `sim::run` makes it.
-fn record(world: &World, reports: &[&RobotReport], true_cost: f64) -> StepRecord {
-    let truth = world.positions();
-    StepRecord {
-        true_poses: world.poses().to_vec(),
-        estimated_poses: reports.iter().map(|r| r.pose).collect(),
-        pose_covariances: reports.iter().map(|r| r.pose_covariance).collect(),
-        disks: reports.iter().map(|r| r.disk).collect(),
-        cell_areas: reports.iter().map(|r| r.cell.area()).collect(),
-        outer_cell_areas: reports
-            .iter()
-            .map(|r| r.outer_cell.as_ref().map(Cell::area))
-            .collect(),
-        bounds: reports.iter().map(|r| r.centroid_error_bound).collect(),
-        inside_disk: reports
-            .iter()
-            .zip(&truth)
-            .map(|(r, p)| (p.coords - r.pose.xy()).norm() <= r.disk.radius())
-            .collect(),
-        true_cost,
-        expected_cost: reports.iter().map(|r| r.expected_cost).sum(),
-        collisions: world.contacts(),
-    }
-}
-
 /// The one-process planner (`GuaranteedCoverage`) on the scenario, with the same checks.
 pub fn one_process(scenario: &Scenario) -> AnyResult<Run> {
     let start = Instant::now();
     let mut planner = scenario.guaranteed_planner()?;
     let mut world = scenario.world()?;
     let density = scenario.density()?;
-    let ids = world.robot_ids().to_vec();
-    let mut odometry = vec![Vector2::zeros(); ids.len()];
-    let mut truth = Truth::new();
+    let mut odometry = vec![Vector2::zeros(); world.robot_ids().len()];
+    let mut truth = TrueVoronoi::new();
     let mut checks = Checks::default();
     let mut history = History {
         planner: planner.name().to_owned(),
@@ -238,29 +189,19 @@ pub fn one_process(scenario: &Scenario) -> AnyResult<Run> {
         final_reports: Vec::new(),
     };
     for _ in 0..scenario.steps {
-        let observations = world.sense();
-        let input = StepInput {
-            dt: scenario.dt,
-            robots: ids
-                .iter()
-                .zip(&odometry)
-                .zip(observations)
-                .map(|((&id, u), observations)| RobotInput {
-                    id,
-                    odometry: *u,
-                    observations,
-                })
-                .collect(),
-        };
-        let out = planner.step(&input)?;
+        let out = planner.step(&world.sensed_input(scenario.dt, &odometry)?)?;
         let true_cost = truth.measure(&world, density.as_ref())?;
-        for (r, v) in out.reports.iter().zip(&truth.cells) {
+        for (r, v) in out.reports.iter().zip(truth.cells()) {
             checks.robot_steps += 1;
             checks.gv_in_v += u64::from(contained(&r.cell, v));
             checks.max_radius = checks.max_radius.max(r.disk.radius());
         }
-        let reports: Vec<&RobotReport> = out.reports.iter().collect();
-        history.steps.push(record(&world, &reports, true_cost));
+        history.steps.push(StepRecord::new(
+            &world,
+            &out.reports,
+            true_cost,
+            out.expected_cost,
+        )?);
         odometry = world.advance(&out.commands, scenario.dt)?;
         history.final_reports = out.reports;
     }
@@ -398,7 +339,7 @@ pub fn distributed(scenario: &Scenario, options: &TeamOptions) -> AnyResult<Run>
     let mut joined = net.join(&hellos, options.join_timeout)?;
 
     let mut odometry = vec![Vector2::zeros(); n];
-    let mut truth = Truth::new();
+    let mut truth = TrueVoronoi::new();
     let mut checks = Checks::default();
     let mut history = History {
         planner: "agents".into(),
@@ -453,7 +394,7 @@ pub fn distributed(scenario: &Scenario, options: &TeamOptions) -> AnyResult<Run>
             .collect::<coverage_control::Result<Vec<AgentOutput>>>()?;
         // 4. The truth of this step, before the world moves.
         let true_cost = truth.measure(&world, density.as_ref())?;
-        for (i, (out, v)) in outs.iter().zip(&truth.cells).enumerate() {
+        for (i, (out, v)) in outs.iter().zip(truth.cells()).enumerate() {
             let rep = &out.report;
             checks.robot_steps += 1;
             checks.gv_in_v += u64::from(contained(&rep.robot.cell, v));
@@ -484,7 +425,10 @@ pub fn distributed(scenario: &Scenario, options: &TeamOptions) -> AnyResult<Run>
             );
         }
         let reports: Vec<&RobotReport> = outs.iter().map(|o| &o.report.robot).collect();
-        history.steps.push(record(&world, &reports, true_cost));
+        let expected_cost = reports.iter().map(|r| r.expected_cost).sum();
+        history
+            .steps
+            .push(StepRecord::new(&world, &reports, true_cost, expected_cost)?);
         // 5. The world moves.
         let commands: Vec<_> = outs.iter().map(|o| o.command).collect();
         odometry = world.advance(&commands, dt)?;

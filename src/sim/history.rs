@@ -1,9 +1,14 @@
 //! What a simulated run records, step by step.
 
+use std::borrow::Borrow;
+
 use nalgebra::{Matrix3, Vector3};
 
-use crate::geometry::Disk;
+use crate::error::{Error, Result};
+use crate::geometry::{Cell, Disk};
 use crate::planner::RobotReport;
+
+use super::World;
 
 /// One step of a run: the truth, what the planner believed, and the costs.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +43,69 @@ pub struct StepRecord {
 }
 
 impl StepRecord {
+    /// The record of one step from the world at its start and the planner's reports, one per
+    /// robot in the world's robot order (a [`StepOutput`](crate::planner::StepOutput)'s
+    /// `reports`, or one report from each robot's own agent), as [`run`](super::run) keeps
+    /// it: the true cost (from [`TrueVoronoi`](super::TrueVoronoi), say) and the expected
+    /// cost are the caller's, the rest comes from the world and the reports. A robot is
+    /// [inside its disk](Self::inside_disk) when its true position is within the disk's
+    /// radius of its estimated position.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if there is not one report per robot of the world.
+    ///
+    /// ```
+    /// use coverage_control::planner::Planner;
+    /// use coverage_control::sim::{Scenario, StepRecord, TrueVoronoi};
+    /// use nalgebra::Vector2;
+    ///
+    /// let s = Scenario::from_toml_str("steps = 1\n[robots]\ncount = 3\n")?;
+    /// let (mut world, mut planner, density) = (s.world()?, s.guaranteed_planner()?, s.density()?);
+    /// let out = planner.step(&world.sensed_input(s.dt, &[Vector2::zeros(); 3])?)?;
+    /// let true_cost = TrueVoronoi::new().measure(&world, density.as_ref())?;
+    /// let record = StepRecord::new(&world, &out.reports, true_cost, out.expected_cost)?;
+    /// assert_eq!(record.disks.len(), 3);
+    /// assert!(record.cell_areas.iter().all(|&a| a > 0.0));
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn new<R: Borrow<RobotReport>>(
+        world: &World,
+        reports: &[R],
+        true_cost: f64,
+        expected_cost: f64,
+    ) -> Result<Self> {
+        let truth = world.positions();
+        if reports.len() != truth.len() {
+            return Err(Error::InvalidParameter {
+                name: "reports".into(),
+                reason: format!(
+                    "{} reports for a world of {} robots",
+                    reports.len(),
+                    truth.len()
+                ),
+            });
+        }
+        let reports = || reports.iter().map(Borrow::borrow);
+        Ok(Self {
+            true_poses: world.poses().to_vec(),
+            estimated_poses: reports().map(|r| r.pose).collect(),
+            pose_covariances: reports().map(|r| r.pose_covariance).collect(),
+            disks: reports().map(|r| r.disk).collect(),
+            cell_areas: reports().map(|r| r.cell.area()).collect(),
+            outer_cell_areas: reports()
+                .map(|r| r.outer_cell.as_ref().map(Cell::area))
+                .collect(),
+            bounds: reports().map(|r| r.centroid_error_bound).collect(),
+            inside_disk: reports()
+                .zip(&truth)
+                .map(|(r, p)| (p.coords - r.pose.xy()).norm() <= r.disk.radius())
+                .collect(),
+            true_cost,
+            expected_cost,
+            collisions: world.contacts(),
+        })
+    }
+
     /// Mean disk radius over the team.
     pub fn mean_radius(&self) -> f64 {
         mean(self.disks.iter().map(Disk::radius))

@@ -12,6 +12,7 @@ mod collision;
 mod history;
 #[cfg(feature = "scenario")]
 mod scenario;
+mod truth;
 mod world;
 
 pub use body::RobotBody;
@@ -23,14 +24,14 @@ pub use scenario::{
     BoxedDensity, DensitySpec, GaussianSpec, GroupNoiseSpec, GroupSensorSpec, GroupSpec,
     LandmarksSpec, NoiseSpec, PlannerSpec, RegionSpec, RobotsSpec, Scenario, SensorSpec,
 };
+pub use truth::TrueVoronoi;
 pub use world::World;
 
 use nalgebra::{Matrix3, Vector2};
 
-use crate::coverage::{Density, coverage_cost};
+use crate::coverage::Density;
 use crate::error::{Error, Result};
-use crate::geometry::Partitioner;
-use crate::planner::{Planner, RobotInput, StepInput};
+use crate::planner::Planner;
 
 /// Runs `planner` in `world` for `steps` control periods of `dt` seconds.
 ///
@@ -135,9 +136,7 @@ where
             reason: "the planner's robots differ from the world's".into(),
         });
     }
-    let mut partitioner = Partitioner::new();
-    // The true partition of each step, its cells' storage reused from step to step.
-    let mut true_cells = Vec::new();
+    let mut truth = TrueVoronoi::new();
     let mut odometry = vec![Vector2::zeros(); ids.len()];
     let mut history = History {
         planner: planner.name().to_owned(),
@@ -146,54 +145,25 @@ where
         final_reports: Vec::new(),
     };
     for _ in 0..steps {
-        let mut observations = world.sense();
+        let mut input = world.sensed_input(dt, &odometry)?;
         if feed == Feed::Truth {
             for (&id, pose) in ids.iter().zip(world.poses()) {
                 planner.relocalize(id, *pose, Matrix3::zeros())?;
             }
             // The world's noise stream advances as in `run`; the planner sees none of it.
-            observations.iter_mut().for_each(Vec::clear);
-            odometry.iter_mut().for_each(|u| *u = Vector2::zeros());
+            for robot in &mut input.robots {
+                robot.observations.clear();
+                robot.odometry = Vector2::zeros();
+            }
         }
-        let input = StepInput {
-            dt,
-            robots: ids
-                .iter()
-                .zip(&odometry)
-                .zip(observations)
-                .map(|((&id, u), observations)| RobotInput {
-                    id,
-                    odometry: *u,
-                    observations,
-                })
-                .collect(),
-        };
         let out = planner.step(&input)?;
-        let truth = world.positions();
-        partitioner.voronoi_cells_into(world.region(), &truth, &mut true_cells)?;
-        let true_cost = coverage_cost(&true_cells, &truth, density)?;
-        history.steps.push(StepRecord {
-            true_poses: world.poses().to_vec(),
-            estimated_poses: out.reports.iter().map(|r| r.pose).collect(),
-            pose_covariances: out.reports.iter().map(|r| r.pose_covariance).collect(),
-            disks: out.reports.iter().map(|r| r.disk).collect(),
-            cell_areas: out.reports.iter().map(|r| r.cell.area()).collect(),
-            outer_cell_areas: out
-                .reports
-                .iter()
-                .map(|r| r.outer_cell.as_ref().map(|c| c.area()))
-                .collect(),
-            bounds: out.reports.iter().map(|r| r.centroid_error_bound).collect(),
-            inside_disk: out
-                .reports
-                .iter()
-                .zip(&truth)
-                .map(|(r, p)| (p.coords - r.pose.xy()).norm() <= r.disk.radius())
-                .collect(),
+        let true_cost = truth.measure(world, density)?;
+        history.steps.push(StepRecord::new(
+            world,
+            &out.reports,
             true_cost,
-            expected_cost: out.expected_cost,
-            collisions: world.contacts(),
-        });
+            out.expected_cost,
+        )?);
         odometry = world.advance(&out.commands, dt)?;
         history.final_reports = out.reports;
     }

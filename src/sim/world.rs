@@ -9,7 +9,7 @@ use super::collision::count_valid;
 use crate::error::{Error, Result, ensure_finite, ensure_positive};
 use crate::estimation::{MotionModel, Observation, ObservationModel, RangeBearing, Unicycle};
 use crate::geometry::ConvexPolygon;
-use crate::planner::{RobotCommand, RobotId};
+use crate::planner::{RobotCommand, RobotId, RobotInput, StepInput};
 
 /// A simulated world: a region with landmarks and a team of unicycles.
 ///
@@ -229,6 +229,55 @@ impl World {
             all.push(seen);
         }
         all
+    }
+
+    /// The input of one planner step from this world's sensors: each robot's odometry (one
+    /// per robot, in robot order, as [`advance`](Self::advance) returns them) and what it
+    /// senses now ([`sense`](Self::sense)), for a control period of `dt` seconds.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `odometry` does not have one entry per robot (nothing
+    /// is sensed then).
+    ///
+    /// ```
+    /// use coverage_control::planner::Planner;
+    /// use coverage_control::sim::Scenario;
+    /// use nalgebra::Vector2;
+    ///
+    /// let s = Scenario::from_toml_str("[robots]\ncount = 4\n")?;
+    /// let (mut world, mut planner) = (s.world()?, s.guaranteed_planner()?);
+    /// let mut odometry = vec![Vector2::zeros(); 4];
+    /// for _ in 0..3 {
+    ///     let out = planner.step(&world.sensed_input(s.dt, &odometry)?)?;
+    ///     odometry = world.advance(&out.commands, s.dt)?;
+    /// }
+    /// assert!(world.sensed_input(s.dt, &odometry[..3]).is_err());
+    /// # Ok::<(), coverage_control::Error>(())
+    /// ```
+    pub fn sensed_input(&mut self, dt: f64, odometry: &[Vector2<f64>]) -> Result<StepInput> {
+        if odometry.len() != self.ids.len() {
+            return Err(Error::InvalidParameter {
+                name: "odometry".into(),
+                reason: format!(
+                    "{} entries for a world of {} robots",
+                    odometry.len(),
+                    self.ids.len()
+                ),
+            });
+        }
+        let observations = self.sense();
+        let robots = self
+            .ids
+            .iter()
+            .zip(odometry)
+            .zip(observations)
+            .map(|((&id, u), observations)| RobotInput {
+                id,
+                odometry: *u,
+                observations,
+            })
+            .collect();
+        Ok(StepInput { dt, robots })
     }
 
     /// Applies one command per robot for `dt` seconds and returns each robot's odometry (the
