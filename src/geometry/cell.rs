@@ -2,7 +2,7 @@
 
 use nalgebra::Point2;
 
-use super::diameter::point_set_diameter;
+use super::diameter::star_diameter;
 use super::polygon::{cross, signed_area2};
 
 /// Which partition a [`Cell`] belongs to.
@@ -151,7 +151,7 @@ impl Cell {
     /// For a polygon this is the largest distance between two vertices, which is also the
     /// diameter of its convex hull.
     pub fn diameter(&self) -> f64 {
-        point_set_diameter(&self.vertices)
+        star_diameter(&self.vertices, &self.kernel)
     }
 
     /// Whether `p` lies in the closed cell, by the winding number of the boundary about `p`.

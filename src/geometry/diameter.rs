@@ -3,6 +3,10 @@
 //! stack buffers; larger sets (cells sampled at a fine arc tolerance have hundreds of
 //! vertices) use buffers kept per thread, so that a planner's steady step does not allocate.
 //!
+//! A cell's vertices need no sort: [`star_diameter`] checks, exactly, that they run
+//! counter-clockwise once round a point strictly inside, and then takes their hull by
+//! Graham's scan in the order given, in O(n).
+//!
 //! The largest distance between two points of a set is attained between two hull vertices
 //! that are antipodal (they admit parallel supporting lines). Walking the hull's edges in
 //! order, the vertex farthest from the current edge's line only moves forward, so every
@@ -17,7 +21,7 @@ use std::cell::RefCell;
 
 use nalgebra::Point2;
 
-use super::hull::{monotone_chain_into, sort_unique};
+use super::hull::{monotone_chain_into, sort_unique, turn};
 use super::polygon::cross;
 
 /// Point sets up to this size are handled in stack buffers; larger ones in [`SCRATCH`].
@@ -54,6 +58,91 @@ pub(crate) fn point_set_diameter(points: &[Point2<f64>]) -> f64 {
             hull_diameter(points, sorted, hull)
         }
     })
+}
+
+/// The largest distance between two of `points`, as [`point_set_diameter`] gives it, for a
+/// polygon that is usually star-shaped about `kernel`.
+///
+/// If every fan triangle (kernel, vₖ, vₖ₊₁) turns strictly counter-clockwise (exact
+/// orientation) and the fan winds exactly once, the vertices are in strict angular order
+/// about a point inside their hull, and Graham's scan from the lowest-leftmost vertex (a hull
+/// vertex) in that order pops exactly the points that are not hull vertices. Otherwise (a
+/// kernel on the boundary, a power cell without its site) the points are sorted.
+pub(crate) fn star_diameter(points: &[Point2<f64>], kernel: &Point2<f64>) -> f64 {
+    let n = points.len();
+    if n <= 8 || !winds_once(points, kernel) {
+        return point_set_diameter(points);
+    }
+    if n <= ON_STACK {
+        let mut hull = [Point2::origin(); ON_STACK];
+        return star_hull_diameter(points, &mut hull[..n]);
+    }
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut scratch) => {
+            scratch.clear();
+            scratch.resize(n, Point2::origin());
+            star_hull_diameter(points, &mut scratch)
+        }
+        Err(_) => star_hull_diameter(points, &mut vec![Point2::origin(); n]),
+    })
+}
+
+/// Whether the polygon `points` runs strictly counter-clockwise once round `kernel`: every
+/// turn kernel → vₖ → vₖ₊₁ is positive, and the angle from the ray through v₀ passes a full
+/// turn once (counted where a vertex right of that ray is followed by one on it or left
+/// of it: with every step under a half-turn, that is where the angle passes a multiple of
+/// 2π).
+fn winds_once(points: &[Point2<f64>], kernel: &Point2<f64>) -> bool {
+    let n = points.len();
+    let first = points[0];
+    let mut wraps = 0;
+    let mut right_of_first = false;
+    for k in 0..n {
+        let next = points[if k + 1 == n { 0 } else { k + 1 }];
+        let t = turn(kernel, &points[k], &next);
+        if t.is_nan() || t <= 0.0 {
+            return false;
+        }
+        let side = if k + 1 == n {
+            0.0
+        } else {
+            turn(kernel, &first, &next)
+        };
+        if right_of_first && side >= 0.0 {
+            wraps += 1;
+        }
+        right_of_first = side < 0.0;
+    }
+    wraps == 1
+}
+
+/// The diameter of a polygon in strict angular order about an inside point (see
+/// [`star_diameter`]), `hull` (as long as `points`) holding the scan's stack.
+fn star_hull_diameter(points: &[Point2<f64>], hull: &mut [Point2<f64>]) -> f64 {
+    let n = points.len();
+    let start = (0..n)
+        .min_by(|&a, &b| {
+            let (p, q) = (points[a], points[b]);
+            p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y))
+        })
+        .unwrap_or(0);
+    let mut h = 0;
+    for j in 0..n {
+        let p = points[(start + j) % n];
+        while h >= 2 && turn(&hull[h - 2], &hull[h - 1], &p) <= 0.0 {
+            h -= 1;
+        }
+        hull[h] = p;
+        h += 1;
+    }
+    // The last points against the first, which is a hull vertex and stays.
+    while h >= 3 && turn(&hull[h - 2], &hull[h - 1], &hull[0]) <= 0.0 {
+        h -= 1;
+    }
+    if h < 3 {
+        return all_pairs(&hull[..h]);
+    }
+    calipers(&hull[..h])
 }
 
 /// The diameter from the hull of `points`, with `sorted` (as long as `points`) and `hull`
@@ -162,6 +251,82 @@ mod tests {
             }
             prop_assert_eq!(point_set_diameter(&p), all_pairs(&p));
         }
+    }
+
+    /// A polygon in angular order about `kernel`: `angles` (sorted here) and radii.
+    fn star(kernel: (f64, f64), mut angles: Vec<f64>, radii: &[f64]) -> Vec<Point2<f64>> {
+        angles.sort_by(f64::total_cmp);
+        angles
+            .iter()
+            .zip(radii.iter().cycle())
+            .map(|(t, r)| Point2::new(kernel.0 + r * t.cos(), kernel.1 + r * t.sin()))
+            .collect()
+    }
+
+    proptest! {
+        /// Star-shaped polygons as the partition makes them, from round to spiky (radii
+        /// spread over three decades), small to beyond the stack buffers: the scan in the
+        /// given order agrees with all pairs to the bit.
+        #[test]
+        fn star_scan_equals_all_pairs(
+            angles in prop::collection::vec(0.0..std::f64::consts::TAU, 3..400),
+            radii in prop::collection::vec(-3.0..0.0_f64, 1..400),
+            kx in -1e4..1e4_f64,
+            ky in -1e4..1e4_f64,
+        ) {
+            let radii: Vec<f64> = radii.iter().map(|e| 10f64.powf(*e)).collect();
+            let mut sorted = angles.clone();
+            sorted.sort_by(f64::total_cmp);
+            let gaps = sorted
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .chain([sorted[0] + std::f64::consts::TAU - sorted[sorted.len() - 1]]);
+            let (min_gap, max_gap) = gaps.fold((f64::MAX, 0.0_f64), |(a, b), g| (a.min(g), b.max(g)));
+            let p = star((kx, ky), angles, &radii);
+            let kernel = Point2::new(kx, ky);
+            // Clear angular order is recognised (the scan, not the sort, is what is tested).
+            if min_gap > 1e-6 && max_gap < 3.0 {
+                prop_assert!(winds_once(&p, &kernel));
+            }
+            prop_assert_eq!(star_diameter(&p, &kernel), all_pairs(&p));
+            // A kernel off the polygon (a power cell without its site), on a vertex (a cell
+            // whose robot stands on the boundary) or the order reversed: the sorted route.
+            let far = Point2::new(kx + 5.0, ky);
+            prop_assert_eq!(star_diameter(&p, &far), all_pairs(&p));
+            prop_assert_eq!(star_diameter(&p, &p[0]), all_pairs(&p));
+            let reversed: Vec<_> = p.iter().rev().copied().collect();
+            prop_assert_eq!(star_diameter(&reversed, &kernel), all_pairs(&p));
+        }
+    }
+
+    /// Polygons that look star-shaped but are not: winding twice round the kernel, and a
+    /// repeated vertex. Both must take the sorted route, and agree with all pairs.
+    #[test]
+    fn polygons_that_do_not_wind_once_are_sorted() {
+        let kernel = Point2::new(0.5, -0.25);
+        let twice: Vec<Point2<f64>> = (0..40)
+            .map(|k| {
+                let t = 2.0 * std::f64::consts::TAU * k as f64 / 40.0;
+                let r = 1.0 + 0.5 * (k as f64 / 40.0);
+                Point2::new(kernel.x + r * t.cos(), kernel.y + r * t.sin())
+            })
+            .collect();
+        assert!(!winds_once(&twice, &kernel));
+        assert_eq!(star_diameter(&twice, &kernel), all_pairs(&twice));
+        let mut repeated = star(
+            (0.5, -0.25),
+            (0..30).map(|k| 0.2 * k as f64).collect(),
+            &[1.0],
+        );
+        repeated.insert(7, repeated[7]);
+        assert!(!winds_once(&repeated, &kernel));
+        assert_eq!(star_diameter(&repeated, &kernel), all_pairs(&repeated));
+        let once = star(
+            (0.5, -0.25),
+            (0..30).map(|k| 0.2 * k as f64).collect(),
+            &[1.0, 0.3],
+        );
+        assert!(winds_once(&once, &kernel));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use nalgebra::Point2;
 
 /// Sign of the turn o → a → b, exactly (positive counter-clockwise).
-fn turn(o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+pub(crate) fn turn(o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
     robust::orient2d(
         robust::Coord { x: o.x, y: o.y },
         robust::Coord { x: a.x, y: a.y },
