@@ -3,19 +3,31 @@
 //!
 //! [`Planner::step_into`] refills the caller's output and the planner's own buffers (the
 //! team's per-step vectors, the filters' update reports and snapshots, the partition's
-//! cells and search buffers, the law's shares, Lloyd's triangulation, which the next step
-//! repairs): once warm, a step of `GuaranteedCoverage` or of `Lloyd` allocates nothing.
-//! [`Planner::step`]
-//! allocates, beyond that, the output it returns: its two vectors and each reported cell's
-//! vertices. With `parallel`, rayon's workers take their own partition workspaces and
-//! collect into fresh vectors, so the bound there is linear in the team's size.
+//! cells and search buffers, the law's shares and commands, Lloyd's triangulation, which the
+//! next step repairs). Each report keeps its own cell storage (the cells are copied into it,
+//! not traded with the partition's buffers), and a storage that must grow takes twice the
+//! count it must hold: once warm, a step of `GuaranteedCoverage` or of `Lloyd` allocates
+//! nothing, at 8 to 1,000 robots. [`Planner::step`] allocates, beyond that, the output it
+//! returns: its two vectors and each reported cell's vertices. With `parallel`, rayon's
+//! workers take their own partition workspaces and collect into fresh vectors, so the bound
+//! there is linear in the team's size.
+//!
+//! The steady state is the planner bench's: the paper's scenario scaled with the team
+//! (region, density and landmark grid; every robot sees a few landmarks), warmed up in
+//! closed loop, then one step's input repeated (the same observations, zero odometry). The
+//! filters then sit near their fixed point and the cells drift by a few vertices over
+//! hundreds of steps. Two kinds of growth are warm-up and end within [`WARM_UP`] steps: the
+//! filters' innovation windows (100 measurements, 200 pairs) double their storage until
+//! they stop growing (the last at step 60 or so here), and the first step with an empty gV
+//! cell builds the team Voronoi's buffers. (With the region scaled alone, robots far from
+//! the sixteen landmarks saw none, and their disks grew without end.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use coverage_control::geometry::Cell;
 use coverage_control::planner::{Planner, StepInput, StepOutput};
-use coverage_control::sim::Scenario;
+use coverage_control::sim::{DensitySpec, Scenario};
 
 #[path = "common/warmed.rs"]
 mod warmed;
@@ -76,11 +88,14 @@ fn output_allocations(out: &StepOutput) -> usize {
         .sum::<usize>()
 }
 
-/// Steps `planner` until its buffers have grown to their steady size (the filters'
-/// innovation windows fill over a few dozen steps), then counts the allocations of further
-/// steps beyond their output: the most of ten.
+/// Steps before the counted ones: past the last doubling of the filters' innovation
+/// windows (about step 60 in these scenarios).
+const WARM_UP: usize = 70;
+
+/// Steps `planner` for [`WARM_UP`] steps, then counts the allocations of further steps
+/// beyond their output: the most in one of ten.
 fn internal_allocations<P: Planner>(name: &str, mut planner: P, input: &StepInput) -> usize {
-    for _ in 0..40 {
+    for _ in 0..WARM_UP {
         planner.step(input).expect("step");
     }
     let counts: Vec<usize> = (0..10)
@@ -97,55 +112,63 @@ fn internal_allocations<P: Planner>(name: &str, mut planner: P, input: &StepInpu
     counts.into_iter().max().unwrap_or(0)
 }
 
-/// The paper's scenario with `robots` robots, the region's side grown as √robots so the
-/// team is as dense as in the paper.
+/// The planner bench's scenario: the paper's scaled to `robots` robots, the region's side
+/// grown as √robots from 10 m for 8 (as dense as in the paper), the density's peak and
+/// spread scaled with it, 50 landmarks in a jittered grid seen from 1.2 grid spacings.
 fn scenario(robots: usize) -> Scenario {
-    let mut s = Scenario {
-        steps: 5,
-        ..Scenario::paper()
-    };
-    let side = 10.0 * (robots as f64 / s.robots.count as f64).sqrt();
+    let paper = Scenario::paper();
+    let side = 10.0 * (robots as f64 / paper.robots.count as f64).sqrt();
+    let mut s = Scenario { steps: 5, ..paper };
     s.region.max = [side, side];
+    s.density = DensitySpec::Gaussian {
+        center: [0.2 * side, 0.2 * side],
+        sigma: 12.5_f64.sqrt() * side / 10.0,
+        weight: 1.0,
+    };
     s.robots.count = robots;
+    s.landmarks.count = 50;
+    s.sensor.max_range = 1.2 * side / 50_f64.sqrt();
     s
 }
 
-/// Steps `planner` into one reused output until every buffer has grown to its steady size
-/// (the filters' innovation windows fill over a few dozen steps), then counts the
-/// allocations of further steps into it: the most of ten.
-fn step_into_allocations<P: Planner>(mut planner: P, input: &StepInput) -> usize {
+/// Steps `planner` into one reused output for [`WARM_UP`] steps, then counts the
+/// allocations of `steps` further steps into it: their total, and the most in one step.
+fn step_into_allocations<P: Planner>(
+    mut planner: P,
+    input: &StepInput,
+    steps: usize,
+) -> (usize, usize) {
     let mut out = StepOutput::default();
-    for _ in 0..40 {
+    for _ in 0..WARM_UP {
         planner.step_into(input, &mut out).expect("step");
     }
-    (0..10)
+    (0..steps)
         .map(|_| allocations(|| planner.step_into(input, &mut out).expect("step")).1)
-        .max()
-        .unwrap_or(0)
+        .fold((0, 0), |(total, most), n| (total + n, most.max(n)))
 }
 
 /// Stepping into a reused output allocates nothing once warm (with `parallel`, the fork-join
-/// collects into fresh vectors). For `GuaranteedCoverage` at 200 robots, cells still grow
-/// past their largest size so far now and then after 40 steps (up to six reallocations in
-/// one of ten steps, measured; docs/performance.md has a longer run): checked at 8 and 32.
+/// collects into fresh vectors), over 130 steps (20 at 1,000 robots, for time). Before each
+/// report kept its own cell storage, the cells' storage went round four buffers (the
+/// partition's two, the planner's output and the caller's), and a storage too small grew to
+/// 1.25 times the count: 200 robots then allocated 10 times in these 130 steps and 1,000
+/// robots 13 times in these 20, as cells crept past the largest their storage had held.
 #[test]
 fn steady_step_into_allocates_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    for robots in [8, 32, 200] {
+    for (robots, steps) in [(8, 130), (32, 130), (200, 130), (1000, 20)] {
         let s = scenario(robots);
         let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
-        let lloyd = step_into_allocations(lloyd, &input);
-        eprintln!("{robots} robots, step_into: {lloyd} (Lloyd)");
+        let (lloyd, lloyd_most) = step_into_allocations(lloyd, &input, steps);
+        let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
+        let (ours, ours_most) = step_into_allocations(ours, &input, steps);
+        eprintln!(
+            "{robots} robots, {steps} steps into one output: {lloyd} allocations (Lloyd, at \
+             most {lloyd_most} in a step), {ours} (GuaranteedCoverage, at most {ours_most})"
+        );
         if !cfg!(feature = "parallel") {
             assert_eq!(lloyd, 0, "Lloyd, {robots} robots");
-        }
-        if robots <= 32 {
-            let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
-            let ours = step_into_allocations(ours, &input);
-            eprintln!("{robots} robots, step_into: {ours} (GuaranteedCoverage)");
-            if !cfg!(feature = "parallel") {
-                assert_eq!(ours, 0, "GuaranteedCoverage, {robots} robots");
-            }
+            assert_eq!(ours, 0, "GuaranteedCoverage, {robots} robots");
         }
     }
 }

@@ -532,11 +532,12 @@ impl Envelope {
             return false;
         }
         out.clear();
-        // With a quarter to spare, so that a reused cell whose count grows a little from call
-        // to call keeps its storage (untouched spare capacity costs no memory traffic).
+        // Too small a storage is regrown to twice the count (at most twice the largest it
+        // has held, as `Vec`'s doubling gives), so that a reused cell whose count creeps up
+        // from call to call regrows rarely (untouched spare capacity costs no memory traffic).
         let total = total as usize;
         if out.capacity() < total {
-            out.reserve(total + total / 4);
+            out.reserve(2 * total);
         }
         if !self.closed {
             out.push(self.center);

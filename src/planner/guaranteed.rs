@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Point2, Vector3};
 use super::coverage_law::CoverageLaw;
 use super::law::{Share, Shared, law_gradient, shares_into, steer};
 use super::profile::RobotProfile;
-use super::step::{RobotId, RobotReport, StepInput, StepOutput, placeholder_cell};
+use super::step::{RobotCommand, RobotId, RobotReport, StepInput, StepOutput, placeholder_cell};
 use super::team::{Prepared, Team};
 use super::{MaybeSync, Planner};
 use crate::control::{MomentumGains, TrackerLimits, UnicycleTracker};
@@ -192,8 +192,9 @@ struct Buffers {
     /// The team's Voronoi cells, in the steps that need them.
     voronoi: Vec<Cell>,
     shares: Vec<Share>,
-    /// The output being built; swapped with the caller's once the step has succeeded.
-    output: StepOutput,
+    /// The step's commands, kept until every robot's has been computed: the caller's output
+    /// is written only once nothing can fail any more.
+    commands: Vec<RobotCommand>,
 }
 
 impl<D: Density> GuaranteedCoverage<D> {
@@ -340,7 +341,7 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
                         &mut b.gv,
                         &mut b.dgv,
                     )
-                    .and_then(|()| self.plan(input, b));
+                    .and_then(|()| self.plan(input, b, out));
                 if planned.is_err() {
                     // All or nothing: a failure after the filters ran (a density that
                     // returns NaN) puts every filter and momentum back.
@@ -348,17 +349,17 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
                 }
                 planned
             });
-        if result.is_ok() {
-            std::mem::swap(out, &mut buffers.output);
-        }
         self.buffers = buffers;
         result
     }
 }
 
 impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
-    /// Steps 4 and 5 for every robot into `b.output`, once the cells are in `b`.
-    fn plan(&mut self, input: &StepInput, b: &mut Buffers) -> Result<()> {
+    /// Steps 4 and 5 for every robot, once the cells are in `b`; `out` is written only after
+    /// the last fallible call, so a failed step leaves it as it was. Each report's cells are
+    /// copied into the report's own storage ([`StepOutput::place_report`]): an output reused
+    /// from step to step keeps its storage, and so do the partition's buffers.
+    fn plan(&mut self, input: &StepInput, b: &mut Buffers, out: &mut StepOutput) -> Result<()> {
         let Prepared {
             estimates,
             disks,
@@ -414,32 +415,38 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             &b.body_radii,
             &mut b.shares,
         )?;
-        let out = &mut b.output;
-        out.begin(estimates.len());
+        b.commands.clear();
         for (i, (e, share)) in estimates.iter().zip(&b.shares).enumerate() {
             let member = &mut self.team.members[e.member];
             let gradient = law_gradient(&member.descent, disks[i].center(), share);
-            let Share {
-                bound,
-                expected,
-                centroid,
-                target,
-                step_limit,
-                ..
-            } = *share;
             let command = steer(
                 member.id,
                 &mut member.descent,
                 &member.slam.pose(),
                 &member.tracker,
                 &gradient,
-                step_limit,
+                share.step_limit,
                 self.options.arrival_tolerance,
                 input.dt,
             )?;
+            b.commands.push(command);
+        }
+        // Nothing fails from here on.
+        out.begin(estimates.len());
+        out.commands.extend_from_slice(&b.commands);
+        for (i, ((e, share), command)) in
+            estimates.iter().zip(&b.shares).zip(&b.commands).enumerate()
+        {
+            let member = &mut self.team.members[e.member];
+            let Share {
+                bound,
+                expected,
+                centroid,
+                target,
+                ..
+            } = *share;
             out.expected_cost += expected;
             member.last_command = command.control();
-            out.commands.push(command);
             let report = RobotReport {
                 id: member.id,
                 pose: member.slam.pose(),
@@ -456,7 +463,7 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
                 gated_out: e.gated_out,
                 missing: e.missing,
             };
-            out.place_report(i, report, &mut b.gv[i], Some(&mut b.dgv[i]));
+            out.place_report(i, report, &b.gv[i], Some(&b.dgv[i]));
         }
         Ok(())
     }

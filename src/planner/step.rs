@@ -137,16 +137,18 @@ impl StepOutput {
     }
 
     /// Makes `report` the `i`-th report (`i` at most the number placed since
-    /// [`begin`](Self::begin)), its cell taken from `cell` and its outer cell from `outer`
-    /// by swapping: the buffers get back the vertex storage of the report replaced, so a
-    /// planner that refills them every step and an output reused from step to step
-    /// allocate nothing. `report`'s own cells are ignored (pass empty ones).
+    /// [`begin`](Self::begin)), its cell a copy of `cell` and its outer cell of `outer`,
+    /// written into the vertex storage the report's slot already has: each report keeps its
+    /// own storage from step to step instead of trading it with the planner's buffers, so
+    /// an output reused from step to step, and the buffers, each grow only when a cell
+    /// outgrows what that storage has held (see [`copy_cell`]). `report`'s own cells are
+    /// ignored (pass empty ones).
     pub(crate) fn place_report(
         &mut self,
         i: usize,
         report: RobotReport,
-        cell: &mut Cell,
-        outer: Option<&mut Cell>,
+        cell: &Cell,
+        outer: Option<&Cell>,
     ) {
         let slot = if i < self.reports.len() {
             let slot = &mut self.reports[i];
@@ -160,12 +162,25 @@ impl StepOutput {
             self.reports.push(report);
             &mut self.reports[i]
         };
-        std::mem::swap(&mut slot.cell, cell);
+        copy_cell(&mut slot.cell, cell);
         match outer {
-            Some(c) => std::mem::swap(slot.outer_cell.get_or_insert_with(placeholder_cell), c),
+            Some(c) => copy_cell(slot.outer_cell.get_or_insert_with(placeholder_cell), c),
             None => slot.outer_cell = None,
         }
     }
+}
+
+/// Makes `dst` a copy of `src` in `dst`'s own vertex storage. Storage that is too small
+/// is regrown to twice the count it must hold (at most twice the largest cell it has
+/// held, as `Vec`'s own doubling would give), so that a cell whose count creeps up from
+/// step to step regrows rarely.
+fn copy_cell(dst: &mut Cell, src: &Cell) {
+    let vertices = dst.reset(src.kind(), src.kernel());
+    let n = src.vertices().len();
+    if vertices.capacity() < n {
+        vertices.reserve(2 * n);
+    }
+    vertices.extend_from_slice(src.vertices());
 }
 
 /// A cell without storage, to fill a report's place until its real cell is swapped in.
