@@ -20,37 +20,13 @@ use coverage_control::planner::{
     Agent, AgentInput, AgentOptions, DiskMessage, Localization, LocalizationInput, Planner,
     StepOutput,
 };
-use coverage_control::sim::{DensitySpec, Scenario};
+use coverage_control::sim::Scenario;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 
 #[path = "../tests/common/warmed.rs"]
 mod warmed;
-use warmed::warmed;
-
-const LANDMARKS: usize = 50;
-const WARM_UP_STEPS: usize = 5;
-
-/// The paper's scenario scaled to `robots` robots.
-pub fn scaled_scenario(robots: usize) -> Scenario {
-    let paper = Scenario::paper();
-    let side = 10.0 * (robots as f64 / paper.robots.count as f64).sqrt();
-    let mut s = Scenario {
-        name: format!("paper scaled to {robots} robots"),
-        steps: WARM_UP_STEPS,
-        ..paper
-    };
-    s.region.max = [side, side];
-    s.density = DensitySpec::Gaussian {
-        center: [0.2 * side, 0.2 * side],
-        sigma: 12.5_f64.sqrt() * side / 10.0,
-        weight: 1.0,
-    };
-    s.robots.count = robots;
-    s.landmarks.count = LANDMARKS;
-    s.sensor.max_range = 1.2 * side / (LANDMARKS as f64).sqrt();
-    s
-}
+use warmed::{scaled_scenario, warmed};
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("planner_step");

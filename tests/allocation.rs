@@ -27,11 +27,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use coverage_control::geometry::Cell;
 use coverage_control::planner::{Planner, StepInput, StepOutput};
-use coverage_control::sim::{DensitySpec, Scenario};
 
 #[path = "common/warmed.rs"]
 mod warmed;
-use warmed::warmed;
+use warmed::{scaled_scenario, warmed};
 
 /// Counts allocations (and reallocations) while `COUNTING` is set.
 struct Counting;
@@ -112,25 +111,6 @@ fn internal_allocations<P: Planner>(name: &str, mut planner: P, input: &StepInpu
     counts.into_iter().max().unwrap_or(0)
 }
 
-/// The planner bench's scenario: the paper's scaled to `robots` robots, the region's side
-/// grown as √robots from 10 m for 8 (as dense as in the paper), the density's peak and
-/// spread scaled with it, 50 landmarks in a jittered grid seen from 1.2 grid spacings.
-fn scenario(robots: usize) -> Scenario {
-    let paper = Scenario::paper();
-    let side = 10.0 * (robots as f64 / paper.robots.count as f64).sqrt();
-    let mut s = Scenario { steps: 5, ..paper };
-    s.region.max = [side, side];
-    s.density = DensitySpec::Gaussian {
-        center: [0.2 * side, 0.2 * side],
-        sigma: 12.5_f64.sqrt() * side / 10.0,
-        weight: 1.0,
-    };
-    s.robots.count = robots;
-    s.landmarks.count = 50;
-    s.sensor.max_range = 1.2 * side / 50_f64.sqrt();
-    s
-}
-
 /// Steps `planner` into one reused output for [`WARM_UP`] steps, then counts the
 /// allocations of `steps` further steps into it: their total, and the most in one step.
 fn step_into_allocations<P: Planner>(
@@ -157,7 +137,7 @@ fn step_into_allocations<P: Planner>(
 fn steady_step_into_allocates_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     for (robots, steps) in [(8, 130), (32, 130), (200, 130), (1000, 20)] {
-        let s = scenario(robots);
+        let s = scaled_scenario(robots);
         let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
         let (lloyd, lloyd_most) = step_into_allocations(lloyd, &input, steps);
         let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
@@ -178,7 +158,7 @@ fn steady_step_into_allocates_nothing() {
 fn step_allocates_its_output_and_little_else() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     for robots in [8, 32] {
-        let s = scenario(robots);
+        let s = scaled_scenario(robots);
         let (lloyd, input) = warmed(&s, s.lloyd_planner().expect("planner"));
         let lloyd = internal_allocations("Lloyd", lloyd, &input);
         let (ours, input) = warmed(&s, s.guaranteed_planner().expect("planner"));
