@@ -3,15 +3,14 @@
 //!
 //! The envelope is a list of angular pieces, each owned by one constraint. Inserting a
 //! constraint splits the pieces it undercuts at the exact crossing directions (closed form, see
-//! [`Constraint::crossing_directions`]) and reassigns the sub-pieces where it is lower, tested at their
-//! mid-angles. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
+//! [`Constraint::crossing_directions`]) and reassigns the sub-pieces where it is lower, tested at
+//! a direction inside each; the pieces are ordered by [`turn_of`], a pseudo-angle of one
+//! division. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
 //! the hyperbola's own parameter $t$ ([`ArcPlan`]): on $x = a\cosh t$, $y = b\sinh t$ the
 //! sagitta of the chord over $[t - h, t + h]$ is exactly $(\cosh h - 1)\thinspace ab/|P'(t)|$, so the
 //! number of equal chords that keeps every sagitta at or below the tolerance follows in
 //! closed form; the points come from anchors and a table of $(\cosh j\Delta, \sinh j\Delta)$
 //! by the addition formulas (no square root per point).
-
-use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Point2, Vector2};
 use wide::f64x2;
@@ -21,9 +20,8 @@ use super::polygon::{ConvexPolygon, cross};
 
 /// A reusable lower envelope about one centre.
 ///
-/// Breakpoints are kept both as angles (for ordering) and as unit directions (for every
-/// evaluation), so that inserting a constraint costs no trigonometric call except one
-/// `atan2` per crossing that falls inside a piece.
+/// Breakpoints are kept both as [`turn_of`] values (for ordering) and as unit directions
+/// (for every evaluation), so that inserting a constraint costs no trigonometric call.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Envelope {
     center: Point2<f64>,
@@ -48,9 +46,10 @@ pub(crate) struct Envelope {
 /// One piece of the envelope: where it starts, and which constraint owns it.
 #[derive(Debug, Clone, Copy)]
 struct Piece {
-    /// Start angle.
+    /// Where it starts, in [`turn_of`]'s units (quarter-turns; not reduced modulo 4, so
+    /// that the pieces' starts increase).
     theta: f64,
-    /// Unit direction of the start angle.
+    /// Unit direction of the start.
     dir: Vector2<f64>,
     /// The constraint that is the envelope on this piece.
     owner: usize,
@@ -58,15 +57,55 @@ struct Piece {
     radius: f64,
 }
 
+/// A full turn in the units of [`turn_of`].
+const TURN: f64 = 4.0;
+
+/// A half-turn in the units of [`turn_of`].
+const HALF_TURN: f64 = 2.0;
+
+/// How far round a non-zero direction lies, in quarter-turns from the +x axis: a number in
+/// [0, 4) that grows with the angle, with its quadrant as the integer part and the fraction
+/// $y'/(x' + y')$ of the direction $(x', y')$ turned back into the first quadrant. Turning
+/// a direction by a quarter-turn adds 1 (to rounding); within a quadrant it is monotone in the
+/// angle (its derivative per radian is $1/(\sin\varphi + \cos\varphi)^2 \in [1/2, 1]$). The
+/// envelope orders its breakpoints by it: one division where an angle would take an
+/// `atan2`.
 #[inline]
-fn dir(t: f64) -> Vector2<f64> {
-    let (s, c) = t.sin_cos();
-    Vector2::new(c, s)
+fn turn_of(w: &Vector2<f64>) -> f64 {
+    let (x, y) = (w.x, w.y);
+    if y >= 0.0 {
+        if x > 0.0 {
+            y / (x + y)
+        } else {
+            1.0 + (-x) / (y - x)
+        }
+    } else if x < 0.0 {
+        2.0 + (-y) / (-x - y)
+    } else {
+        3.0 + x / (x - y)
+    }
 }
 
-/// Sub-pieces narrower than this (radians) take their test direction from the sum of their
-/// end directions, which is then far from zero; wider ones from the mid-angle.
-const NARROW: f64 = 3.0;
+/// The unit direction whose [`turn_of`] is `t` (any real, taken modulo 4).
+#[inline]
+fn direction_at(t: f64) -> Vector2<f64> {
+    let t = t.rem_euclid(TURN);
+    let quadrant = t.floor();
+    let f = t - quadrant;
+    let (x, y) = (1.0 - f, f);
+    let w = match quadrant as u8 {
+        0 => Vector2::new(x, y),
+        1 => Vector2::new(-y, x),
+        2 => Vector2::new(-x, -y),
+        _ => Vector2::new(y, -x),
+    };
+    w / w.norm()
+}
+
+/// Sub-pieces narrower than this (in [`turn_of`]'s units: under 3 radians) take their
+/// test direction from the sum of their end directions, which is then far from zero; wider
+/// ones from the middle of their turn values.
+const NARROW: f64 = 1.5;
 
 impl Envelope {
     /// Resets the envelope to the region seen from `center`, which must lie in the region;
@@ -139,7 +178,7 @@ impl Envelope {
         let on_edge = |k: usize| self.constraints[k].min_rho() <= boundary_eps;
         // First edge of the visible chain: one whose predecessor passes through the centre.
         let first = (0..n).find(|&k| !on_edge(k) && on_edge((k + n - 1) % n));
-        let angle = |p: &Point2<f64>| (p.y - center.y).atan2(p.x - center.x);
+        let angle = |p: &Point2<f64>| turn_of(&(p - center));
         // Vertices used here are never the centre (their edges would pass through it).
         let unit = |p: &Point2<f64>| {
             let u = p - center;
@@ -162,13 +201,13 @@ impl Envelope {
             });
             let mut next = angle(&v[(k + 1) % n]);
             while next <= prev {
-                next += TAU;
+                next += TURN;
             }
             prev = next;
             k = (k + 1) % n;
         }
         if self.closed {
-            self.end = self.pieces[0].theta + TAU;
+            self.end = self.pieces[0].theta + TURN;
             self.end_dir = self.pieces[0].dir;
         } else {
             self.end = prev;
@@ -309,7 +348,7 @@ impl Envelope {
             }
             // A piece narrower than a half-turn holds a direction iff it lies strictly left
             // of the start and right of the end: no angle needed.
-            let narrow = beta - alpha < PI;
+            let narrow = beta - alpha < HALF_TURN;
             let holds = |w: &Vector2<f64>| cross(&ua, w) > 0.0 && cross(w, &ub) > 0.0;
             if narrow && !holds(c.closest_direction()) && c.rho(&ua).min(c.rho(&ub)) >= top {
                 continue;
@@ -323,12 +362,12 @@ impl Envelope {
                     if narrow && !holds(&w) {
                         continue;
                     }
-                    let mut t = w.y.atan2(w.x);
+                    let mut t = turn_of(&w);
                     while t <= alpha {
-                        t += TAU;
+                        t += TURN;
                     }
-                    while t > alpha + TAU {
-                        t -= TAU;
+                    while t > alpha + TURN {
+                        t -= TURN;
                     }
                     if t < beta {
                         cuts[n_cuts] = (t, w);
@@ -352,7 +391,7 @@ impl Envelope {
                     let sum = u0 + u1;
                     sum / sum.norm()
                 } else {
-                    dir(0.5 * (t0 + t1))
+                    direction_at(0.5 * (t0 + t1))
                 };
                 let who = if c.rho(&mid) < other.rho(&mid) {
                     wins = true;
@@ -402,9 +441,9 @@ impl Envelope {
         if self.closed && last > 0 && self.pieces[last].owner == self.pieces[0].owner {
             // The first and last pieces wrap round into one.
             let (theta, dir) = (self.pieces[last].theta, self.pieces[last].dir);
-            self.pieces[0].theta = theta - TAU;
+            self.pieces[0].theta = theta - TURN;
             self.pieces[0].dir = dir;
-            self.end = self.pieces[0].theta + TAU;
+            self.end = self.pieces[0].theta + TURN;
             self.end_dir = dir;
             self.pieces.pop();
             wrapped = true;
@@ -467,9 +506,9 @@ impl Envelope {
         self.pieces = out;
         let last = self.pieces.len() - 1;
         if self.closed && last > 0 && self.pieces[last].owner == self.pieces[0].owner {
-            self.pieces[0].theta = self.pieces[last].theta - TAU;
+            self.pieces[0].theta = self.pieces[last].theta - TURN;
             self.pieces[0].dir = self.pieces[last].dir;
-            self.end = self.pieces[0].theta + TAU;
+            self.end = self.pieces[0].theta + TURN;
             self.end_dir = self.pieces[0].dir;
             self.pieces.pop();
         }
@@ -512,7 +551,7 @@ impl Envelope {
                 // to a multiple of the fewest that do, whose chords the finer ones
                 // subdivide: the rule holds, and the count still grows as the tolerance
                 // shrinks.
-                let wide = self.piece_end_angle(k) - self.pieces[k].theta >= 0.5 * PI - 1e-6;
+                let wide = self.piece_end_angle(k) - self.pieces[k].theta >= 0.25 * TURN - 1e-6;
                 let first = self.plans.len();
                 ArcPlan::plan_piece(branch, &start, &end, tolerance, k, &mut self.plans);
                 for j in first..self.plans.len() {
@@ -640,13 +679,12 @@ impl Envelope {
         trial.chords
     }
 
-    /// The envelope radius along angle `theta` (for tests).
+    /// The envelope radius along the unit direction `w` (for tests).
     #[cfg(test)]
-    pub(crate) fn radius_at(&self, theta: f64) -> f64 {
-        let w = dir(theta);
+    pub(crate) fn radius_along(&self, w: &Vector2<f64>) -> f64 {
         self.constraints
             .iter()
-            .map(|c| c.rho(&w))
+            .map(|c| c.rho(w))
             .fold(f64::INFINITY, f64::min)
     }
 }
@@ -1019,6 +1057,46 @@ struct Edit {
 mod tests {
     use super::*;
 
+    /// `turn_of` orders directions as their angles do, adds 1 per quarter-turn, and
+    /// `direction_at` inverts it.
+    #[test]
+    fn turn_values_follow_the_angle() {
+        let mut rng_state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = || {
+            rng_state ^= rng_state << 13;
+            rng_state ^= rng_state >> 7;
+            rng_state ^= rng_state << 17;
+            (rng_state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        let mut dirs: Vec<Vector2<f64>> = axes.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
+        for _ in 0..4000 {
+            let t = (uniform() - 0.5) * 7.0;
+            let r = 10f64.powf(uniform() * 6.0 - 3.0);
+            dirs.push(Vector2::new(r * t.cos(), r * t.sin()));
+        }
+        let angle = |w: &Vector2<f64>| w.y.atan2(w.x).rem_euclid(std::f64::consts::TAU);
+        for w in &dirs {
+            let t = turn_of(w);
+            assert!((0.0..TURN).contains(&t), "{t}");
+            let back = direction_at(t);
+            assert!(
+                (back - w / w.norm()).norm() < 1e-14,
+                "{w:?} -> {t} -> {back:?}"
+            );
+            // A quarter-turn later: one more (modulo a full turn).
+            let turned = turn_of(&Vector2::new(-w.y, w.x));
+            let step = (turned - t).rem_euclid(TURN);
+            assert!((step - 1.0).abs() < 1e-15, "{w:?}: {step}");
+        }
+        for pair in dirs.windows(2) {
+            let (a, b) = (angle(&pair[0]), angle(&pair[1]));
+            if (a - b).abs() > 1e-12 {
+                assert_eq!(a < b, turn_of(&pair[0]) < turn_of(&pair[1]), "{pair:?}");
+            }
+        }
+    }
+
     #[test]
     fn region_envelope_is_the_region() {
         let region =
@@ -1078,13 +1156,13 @@ mod tests {
             env.insert(Constraint::guaranteed(&c, 0.15, &q, r).unwrap());
         }
         for p in &env.pieces {
-            assert!((p.radius - env.radius_at(p.theta)).abs() < 1e-9);
+            assert!((p.radius - env.radius_along(&p.dir)).abs() < 1e-9);
         }
         let mut out = Vec::new();
         env.polygon(1e-4, usize::MAX, &mut out);
         for p in &out {
             let u = p - c;
-            let rho = env.radius_at(u.y.atan2(u.x));
+            let rho = env.radius_along(&(u / u.norm()));
             assert!((u.norm() - rho).abs() < 1e-9, "{} vs {rho}", u.norm());
         }
     }
@@ -1252,9 +1330,15 @@ mod tests {
                 );
                 proptest::prop_assert_eq!(end_radius.to_bits(), env.end_radius.to_bits());
                 proptest::prop_assert_eq!(max_radius.to_bits(), env.max_radius.to_bits());
-                for p in &env.pieces {
-                    let r = env.radius_at(p.theta);
+                for (k, p) in env.pieces.iter().enumerate() {
+                    let r = env.radius_along(&p.dir);
                     proptest::prop_assert!((p.radius - r).abs() <= 1e-9 * (1.0 + r));
+                    // The ordering values are those of the directions, and increase.
+                    let t = turn_of(&p.dir);
+                    let off = (p.theta - t).rem_euclid(TURN);
+                    proptest::prop_assert!(off.min(TURN - off) <= 1e-12, "{} vs {t}", p.theta);
+                    let next = env.pieces.get(k + 1).map_or(env.end, |q| q.theta);
+                    proptest::prop_assert!(next > p.theta);
                 }
             }
         }
