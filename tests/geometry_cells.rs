@@ -2,7 +2,7 @@
 
 use coverage_control::Error;
 use coverage_control::geometry::{
-    CellKind, ConvexPolygon, Disk, Partitioner, dual_guaranteed_cell, dual_guaranteed_cells,
+    Cell, CellKind, ConvexPolygon, Disk, Partitioner, dual_guaranteed_cell, dual_guaranteed_cells,
     guaranteed_cell, guaranteed_cells, voronoi_cell, voronoi_cells,
 };
 use nalgebra::{Point2, Vector2};
@@ -497,5 +497,47 @@ fn voronoi_cells_into_a_reused_buffer_equals_voronoi_cells() {
             .voronoi_cells_into(&region, &sites, &mut cells)
             .unwrap();
         assert_eq!(cells, voronoi_cells(&region, &sites).unwrap());
+    }
+}
+
+/// Robots on the region's boundary, at a corner and within rounding of an edge (inside and
+/// just outside): gV and dgV computed together from one search are the cells computed
+/// alone, to the bit. Both envelopes of a robot start from the region seen from the point
+/// the centre is taken at (moved onto the boundary when it is that close).
+#[test]
+fn cells_from_one_search_equal_cells_alone_at_the_boundary() {
+    let region = square(4.0);
+    let disks = [
+        Disk::new(p(0.0, 1.3), 0.1).unwrap(),
+        Disk::new(p(4.0, 4.0), 0.05).unwrap(),
+        Disk::new(p(2.1, 4.0 - 1e-14), 0.1).unwrap(),
+        Disk::new(p(4.0 + 1e-14, 1.7), 0.1).unwrap(),
+        Disk::new(p(1e-15, 3.1), 0.1).unwrap(),
+        Disk::new(p(2.0, 2.0), 0.2).unwrap(),
+        Disk::new(p(1.2, 0.0), 0.1).unwrap(),
+    ];
+    let mut partitioner = Partitioner::new();
+    let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+    partitioner
+        .guaranteed_and_dual_cells_into(&region, &disks, 1e-4, &mut gv, &mut dgv)
+        .unwrap();
+    let gv_alone = Partitioner::new()
+        .guaranteed_cells(&region, &disks, 1e-4)
+        .unwrap();
+    let dgv_alone = Partitioner::new()
+        .dual_guaranteed_cells(&region, &disks, 1e-4)
+        .unwrap();
+    let bits = |c: &Cell| {
+        let v = c.vertices().iter().map(|q| (q.x.to_bits(), q.y.to_bits()));
+        (
+            v.collect::<Vec<_>>(),
+            c.kernel().x.to_bits(),
+            c.kernel().y.to_bits(),
+        )
+    };
+    for i in 0..disks.len() {
+        assert!(!dgv[i].vertices().is_empty(), "robot {i}");
+        assert_eq!(bits(&gv[i]), bits(&gv_alone[i]), "gV of robot {i}");
+        assert_eq!(bits(&dgv[i]), bits(&dgv_alone[i]), "dgV of robot {i}");
     }
 }

@@ -138,6 +138,20 @@ impl Envelope {
         }
     }
 
+    /// Makes this envelope what `other` is (a fresh [`reset`](Self::reset) of the same
+    /// region and centre, typically), reusing this one's storage: a robot's gV and dgV start
+    /// from the same region seen from the same point.
+    pub(crate) fn reset_like(&mut self, other: &Envelope) {
+        self.center = other.center;
+        self.constraints.clone_from(&other.constraints);
+        self.pieces.clone_from(&other.pieces);
+        self.end = other.end;
+        self.end_dir = other.end_dir;
+        self.end_radius = other.end_radius;
+        self.max_radius = other.max_radius;
+        self.closed = other.closed;
+    }
+
     /// The point of the boundary that `center` is taken at: its foot on the one region edge
     /// within `boundary_eps` of it, the vertex of two, `None` if no edge is that close.
     fn onto_boundary(

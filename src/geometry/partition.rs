@@ -483,7 +483,12 @@ impl Partitioner {
             ci = self.gv.center();
         }
         if wanted.dgv {
-            self.dgv.reset(region, ci, eps);
+            // Both envelopes start as the region seen from the same (possibly moved) centre.
+            if wanted.gv {
+                self.dgv.reset_like(&self.gv);
+            } else {
+                self.dgv.reset(region, ci, eps);
+            }
             ci = self.dgv.center();
         }
         Build {
