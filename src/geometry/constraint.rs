@@ -162,6 +162,28 @@ impl Constraint {
         }
     }
 
+    /// Whether `rho(omega) >= r` (`omega` unit, `r` ≥ 0), without the division: the
+    /// denominator is not positive (no bound there), or $\kappa \ge r\thinspace(\omega\cdot v + \sigma)$.
+    #[inline]
+    pub(crate) fn rho_at_least(&self, omega: &Vector2<f64>, r: f64) -> bool {
+        let den = omega.dot(&self.v) + self.sigma;
+        den <= 0.0 || self.kappa >= r * den
+    }
+
+    /// Whether `self` is strictly below `other` along the direction of `s` (any length, its
+    /// norm `norm`), as `rho` compares them, without a division: with both denominators
+    /// scaled by |s|, $D_k = s\cdot v_k + |s|\sigma_k$, `self` is below iff its curve is met
+    /// there ($D_s > 0$) and either `other`'s is not or $\kappa_s D_o < \kappa_o D_s$.
+    #[inline]
+    pub(crate) fn below(&self, other: &Self, s: &Vector2<f64>, norm: f64) -> bool {
+        let mine = s.dot(&self.v) + norm * self.sigma;
+        if mine.is_nan() || mine <= 0.0 {
+            return false;
+        }
+        let theirs = s.dot(&other.v) + norm * other.sigma;
+        theirs.is_nan() || theirs <= 0.0 || self.kappa * theirs < other.kappa * mine
+    }
+
     /// How well `rho(omega)` is conditioned: its denominator over $|v|$,
     /// $\omega\cdot\hat v + \sigma/|v|$ (larger is better). The relative error of the radius
     /// is the direction's rounding over this: the bisector of two nearly coincident sites,
@@ -288,5 +310,47 @@ mod tests {
             dirs.iter()
                 .all(|w| !(g2.rho(w).is_finite() && dg.rho(w).is_finite()))
         }));
+    }
+
+    /// One constraint of each kind about the centre (0.1, −0.2): a region edge, a gV and a
+    /// dgV branch, from the proptest's draws.
+    fn some_constraint(kind: u8, x: f64, y: f64, r: f64) -> Option<Constraint> {
+        let c = Point2::new(0.1, -0.2);
+        let q = Point2::new(x, y);
+        match kind % 3 {
+            0 => Some(Constraint::edge(&c, &q, &Point2::new(x - 1.0, y + 2.0))),
+            1 => Constraint::guaranteed(&c, r, &q, 0.5 * r),
+            _ => Constraint::dual(&c, r, &q, 0.5 * r),
+        }
+    }
+
+    proptest::proptest! {
+        /// The division-free tests agree with the radii they stand for, wherever the two
+        /// sides are more than rounding apart (and where a curve is not met).
+        #[test]
+        fn division_free_tests_match_the_radii(
+            (ka, xa, ya) in (0u8..3, -5.0..5.0f64, -5.0..5.0f64),
+            (kb, xb, yb) in (0u8..3, -5.0..5.0f64, -5.0..5.0f64),
+            r in 0.0..0.4f64,
+            t in -4.0..4.0f64,
+            len in -3.0..3.0f64,
+            top in 0.0..8.0f64,
+        ) {
+            let (Some(a), Some(b)) = (some_constraint(ka, xa, ya, r), some_constraint(kb, xb, yb, r))
+            else {
+                return Ok(());
+            };
+            let w = dir(t);
+            let s = w * 10f64.powf(len);
+            let (ra, rb) = (a.rho(&w), b.rho(&w));
+            let apart = |p: f64, q: f64| p.is_infinite() != q.is_infinite()
+                || (p - q).abs() > 1e-9 * (1.0 + p.abs().min(q.abs()));
+            if apart(ra, rb) || (ra.is_infinite() && rb.is_infinite()) {
+                proptest::prop_assert_eq!(a.below(&b, &s, s.norm()), ra < rb, "{} vs {}", ra, rb);
+            }
+            if apart(ra, top) {
+                proptest::prop_assert_eq!(a.rho_at_least(&w, top), ra >= top, "{} vs {}", ra, top);
+            }
+        }
     }
 }

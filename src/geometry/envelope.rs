@@ -364,7 +364,11 @@ impl Envelope {
             // of the start and right of the end: no angle needed.
             let narrow = beta - alpha < HALF_TURN;
             let holds = |w: &Vector2<f64>| cross(&ua, w) > 0.0 && cross(w, &ub) > 0.0;
-            if narrow && !holds(c.closest_direction()) && c.rho(&ua).min(c.rho(&ub)) >= top {
+            if narrow
+                && !holds(c.closest_direction())
+                && c.rho_at_least(&ua, top)
+                && c.rho_at_least(&ub, top)
+            {
                 continue;
             }
             let o = pieces[k].owner;
@@ -401,13 +405,15 @@ impl Envelope {
             let mut wins = false;
             for s in 0..n_cuts {
                 let ((t0, u0), (t1, u1)) = (cuts[s], cuts[s + 1]);
-                let mid = if t1 - t0 < NARROW {
+                // A direction inside the sub-piece, and its length (not normalised: the
+                // comparison needs no unit vector).
+                let (mid, norm) = if t1 - t0 < NARROW {
                     let sum = u0 + u1;
-                    sum / sum.norm()
+                    (sum, sum.norm())
                 } else {
-                    direction_at(0.5 * (t0 + t1))
+                    (direction_at(0.5 * (t0 + t1)), 1.0)
                 };
-                let who = if c.rho(&mid) < other.rho(&mid) {
+                let who = if c.below(other, &mid, norm) {
                     wins = true;
                     id
                 } else {
