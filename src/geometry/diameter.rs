@@ -88,30 +88,22 @@ pub(crate) fn star_diameter(points: &[Point2<f64>], kernel: &Point2<f64>) -> f64
 }
 
 /// Whether the polygon `points` runs strictly counter-clockwise once round `kernel`: every
-/// turn kernel → vₖ → vₖ₊₁ is positive, and the angle from the ray through v₀ passes a full
-/// turn once (counted where a vertex right of that ray is followed by one on it or left
-/// of it: with every step under a half-turn, that is where the angle passes a multiple of
-/// 2π).
+/// turn kernel → vₖ → vₖ₊₁ is positive (exact orientation), so each step turns by less than
+/// a half-turn, and the polygon passes the ray from the kernel towards +x exactly once.
+/// With steps under a half-turn, passing that ray is exactly going from below the kernel's
+/// horizontal line (y < y₀) to on or above it, an exact comparison: a step that ends at or
+/// above the line from below it cannot have gone the other way round, through the ray
+/// towards −x, which it would meet coming from above.
 fn winds_once(points: &[Point2<f64>], kernel: &Point2<f64>) -> bool {
     let n = points.len();
-    let first = points[0];
     let mut wraps = 0;
-    let mut right_of_first = false;
     for k in 0..n {
         let next = points[if k + 1 == n { 0 } else { k + 1 }];
         let t = turn(kernel, &points[k], &next);
         if t.is_nan() || t <= 0.0 {
             return false;
         }
-        let side = if k + 1 == n {
-            0.0
-        } else {
-            turn(kernel, &first, &next)
-        };
-        if right_of_first && side >= 0.0 {
-            wraps += 1;
-        }
-        right_of_first = side < 0.0;
+        wraps += usize::from(points[k].y < kernel.y && next.y >= kernel.y);
     }
     wraps == 1
 }
@@ -327,6 +319,21 @@ mod tests {
             &[1.0, 0.3],
         );
         assert!(winds_once(&once, &kernel));
+        // Vertices exactly on the kernel's horizontal line, on both sides: one pass of the
+        // +x ray, none of the −x one.
+        let mut level: Vec<Point2<f64>> = (0..12)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 12.0;
+                let r = if k % 2 == 0 { 1.0 } else { 0.6 };
+                Point2::new(kernel.x + r * t.cos(), kernel.y + r * t.sin())
+            })
+            .collect();
+        level[0].y = kernel.y;
+        level[6].y = kernel.y;
+        assert!(winds_once(&level, &kernel));
+        assert_eq!(star_diameter(&level, &kernel), all_pairs(&level));
+        let start_below: Vec<_> = level[7..].iter().chain(&level[..7]).copied().collect();
+        assert!(winds_once(&start_below, &kernel));
     }
 
     #[test]
