@@ -11,9 +11,10 @@ use super::World;
 /// $\mathcal H(P, V(P)) = \sum_i \int_{V_i} |q - p_i|^2 \phi(q)\thinspace dq$ at their true
 /// positions $P$: what the team really achieves, whatever its planner believed.
 ///
-/// [`run`](super::run) measures it every step for [`StepRecord::true_cost`]; a loop of your
-/// own (robots as separate agents, a planner of yours) measures it the same way. The
-/// partitioner and the cells' storage are kept from call to call.
+/// [`run`](super::run) measures it every step for
+/// [`StepRecord::true_cost`](super::StepRecord::true_cost); a loop of your own (robots as
+/// separate agents, a planner of yours) measures it the same way. The partitioner and the
+/// cells' storage are kept from call to call.
 ///
 /// ```
 /// use coverage_control::coverage::Uniform;
