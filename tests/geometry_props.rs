@@ -267,3 +267,63 @@ proptest! {
         }
     }
 }
+
+/// Whether every fan triangle (kernel, vₖ, vₖ₊₁) of `cell` turns counter-clockwise (to a
+/// relative 1e-9 of its reach squared) and the fan winds at most once: the outline is
+/// star-shaped about the kernel, as every cell of the crate is (and as a cell read back
+/// through serde must be).
+fn star_shaped_about_kernel(cell: &Cell) -> Result<(), String> {
+    let (k, v) = (cell.kernel(), cell.vertices());
+    let reach = v.iter().map(|p| (p - k).norm()).fold(0.0, f64::max);
+    let mut winding = 0.0;
+    for j in 0..v.len() {
+        let (a, b) = (v[j] - k, v[(j + 1) % v.len()] - k);
+        let turn = a.x * b.y - a.y * b.x;
+        if turn < -1e-9 * reach * reach {
+            return Err(format!(
+                "edge {j} of {} turns clockwise ({turn:e})",
+                v.len()
+            ));
+        }
+        winding += turn.atan2(a.dot(&b));
+    }
+    if winding > std::f64::consts::TAU * (1.0 + 1e-9) {
+        return Err(format!("winds {} times", winding / std::f64::consts::TAU));
+    }
+    Ok(())
+}
+
+proptest! {
+    /// A neighbour whose disk nearly touches the robot's brings the gV boundary closer to the
+    /// robot's centre than a coarse tolerance: the sampled arc hugs the centre and spans
+    /// most of a turn about it. Every gV and dgV cell stays star-shaped about its kernel
+    /// (once a chord went the long way round and passed on the far side of the centre).
+    #[test]
+    fn cells_stay_star_shaped_when_disks_nearly_touch(
+        (x, y) in (2.0..8.0f64, 2.0..8.0f64),
+        (r0, r1) in (0.0..0.4f64, 0.0..0.4f64),
+        angle in 0.0..std::f64::consts::TAU,
+        log_gap in -7.0..-1.0f64,
+        log_tol in -4.0..-1.0f64,
+        others in proptest::collection::vec((0.5..9.5f64, 0.5..9.5f64, 0.0..0.3f64), 0..4),
+    ) {
+        let d = r0 + r1 + 10f64.powf(log_gap);
+        let c0 = Point2::new(x, y);
+        let c1 = c0 + Vector2::new(angle.cos(), angle.sin()) * d;
+        prop_assume!(region().contains(&c1));
+        let mut disks = vec![Disk::new(c0, r0).unwrap(), Disk::new(c1, r1).unwrap()];
+        disks.extend(others.iter().map(|&(x, y, r)| Disk::new(Point2::new(x, y), r).unwrap()));
+        let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+        let tol = 10f64.powf(log_tol);
+        match Partitioner::new().guaranteed_and_dual_cells_into(&region(), &disks, tol, &mut gv, &mut dgv) {
+            Ok(()) => {}
+            // Random extra robots may coincide or overlap: nothing to check then.
+            Err(_) => return Ok(()),
+        }
+        for (i, cell) in gv.iter().chain(&dgv).enumerate() {
+            if let Err(e) = star_shaped_about_kernel(cell) {
+                prop_assert!(false, "cell {i} ({:?}) at tolerance {tol:e}: {e}", cell.kind());
+            }
+        }
+    }
+}

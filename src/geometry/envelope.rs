@@ -683,7 +683,17 @@ impl Envelope {
         scratch: &mut Vec<Point2<f64>>,
     ) -> f64 {
         let c = self.center;
-        let turns = |p: &Point2<f64>, q: &Point2<f64>| (p - c).dot(&(q - c)) > 0.0;
+        // The points go counter-clockwise round the centre, so a chord spans less than a
+        // quarter-turn iff its ends are less than a quarter-turn apart *and* the second is
+        // left of the first: the dot product alone also passes a chord that goes the long
+        // way round, three quarter-turns or more (an arc hugging a centre that is closer to
+        // it than the tolerance, seen from inside), whose chord then passes on the far side
+        // of the centre. A cross product of a relative −1e-9 still counts as left: the
+        // rounding of two points a hair apart in angle.
+        let turns = |p: &Point2<f64>, q: &Point2<f64>| {
+            let (u, w) = (p - c, q - c);
+            u.dot(&w) > 0.0 && cross(&u, &w) >= -1e-9 * u.norm() * w.norm()
+        };
         let mut trial = *plan;
         trial.chords = 1.0;
         for _ in 0..MAX_DOUBLINGS {
