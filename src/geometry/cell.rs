@@ -5,6 +5,16 @@ use nalgebra::Point2;
 use super::diameter::star_diameter;
 use super::polygon::{cross, signed_area2};
 
+/// Makes room for `n` vertices in a cell's (cleared) storage: storage that is too small
+/// is regrown to twice `n` (at most twice the largest count it has held, as `Vec`'s own
+/// doubling gives), so that a cell reused from call to call whose count creeps up regrows
+/// rarely; untouched spare capacity costs no memory traffic.
+pub(crate) fn reserve_vertices(vertices: &mut Vec<Point2<f64>>, n: usize) {
+    if vertices.capacity() < n {
+        vertices.reserve(2 * n - vertices.len());
+    }
+}
+
 /// Which partition a [`Cell`] belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -64,6 +74,14 @@ impl Cell {
         self.kernel = kernel;
         self.vertices.clear();
         &mut self.vertices
+    }
+
+    /// Makes this cell a copy of `src` in this cell's own vertex storage (grown as
+    /// [`reserve_vertices`] grows it).
+    pub(crate) fn copy_from(&mut self, src: &Cell) {
+        let vertices = self.reset(src.kind, src.kernel);
+        reserve_vertices(vertices, src.vertices.len());
+        vertices.extend_from_slice(&src.vertices);
     }
 
     /// Checks what every cell of this crate satisfies, for a cell read from outside: finite

@@ -44,19 +44,22 @@ pub(crate) fn point_set_diameter(points: &[Point2<f64>]) -> f64 {
         let mut hull = [Point2::origin(); 2 * ON_STACK];
         return hull_diameter(points, &mut sorted[..n], &mut hull[..2 * n]);
     }
+    with_scratch(3 * n, |scratch| {
+        let (sorted, hull) = scratch.split_at_mut(n);
+        hull_diameter(points, sorted, hull)
+    })
+}
+
+/// Runs `f` on `len` points of working space: the thread's [`SCRATCH`], or a fresh vector
+/// if it is taken (only a re-entrant call, and none exists, could find it so).
+fn with_scratch<R>(len: usize, f: impl FnOnce(&mut [Point2<f64>]) -> R) -> R {
     SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
         Ok(mut scratch) => {
             scratch.clear();
-            scratch.resize(3 * n, Point2::origin());
-            let (sorted, hull) = scratch.split_at_mut(n);
-            hull_diameter(points, sorted, hull)
+            scratch.resize(len, Point2::origin());
+            f(&mut scratch)
         }
-        // Only a re-entrant call (none exists) could find the buffers taken.
-        Err(_) => {
-            let mut scratch = vec![Point2::origin(); 3 * n];
-            let (sorted, hull) = scratch.split_at_mut(n);
-            hull_diameter(points, sorted, hull)
-        }
+        Err(_) => f(&mut vec![Point2::origin(); len]),
     })
 }
 
@@ -77,14 +80,7 @@ pub(crate) fn star_diameter(points: &[Point2<f64>], kernel: &Point2<f64>) -> f64
         let mut hull = [Point2::origin(); ON_STACK];
         return star_hull_diameter(points, &mut hull[..n]);
     }
-    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
-        Ok(mut scratch) => {
-            scratch.clear();
-            scratch.resize(n, Point2::origin());
-            star_hull_diameter(points, &mut scratch)
-        }
-        Err(_) => star_hull_diameter(points, &mut vec![Point2::origin(); n]),
-    })
+    with_scratch(n, |hull| star_hull_diameter(points, hull))
 }
 
 /// Whether the polygon `points` runs strictly counter-clockwise once round `kernel`: every

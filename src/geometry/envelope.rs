@@ -15,6 +15,7 @@
 use nalgebra::{Point2, Vector2};
 use wide::f64x2;
 
+use super::cell::reserve_vertices;
 use super::constraint::Constraint;
 use super::polygon::{ConvexPolygon, cross};
 
@@ -591,13 +592,7 @@ impl Envelope {
             return false;
         }
         out.clear();
-        // Too small a storage is regrown to twice the count (at most twice the largest it
-        // has held, as `Vec`'s doubling gives), so that a reused cell whose count creeps up
-        // from call to call regrows rarely (untouched spare capacity costs no memory traffic).
-        let total = total as usize;
-        if out.capacity() < total {
-            out.reserve(2 * total);
-        }
+        reserve_vertices(out, total as usize);
         if !self.closed {
             out.push(self.center);
         }

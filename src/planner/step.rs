@@ -141,7 +141,7 @@ impl StepOutput {
     /// written into the vertex storage the report's slot already has: each report keeps its
     /// own storage from step to step instead of trading it with the planner's buffers, so
     /// an output reused from step to step, and the buffers, each grow only when a cell
-    /// outgrows what that storage has held (see [`copy_cell`]). `report`'s own cells are
+    /// outgrows what that storage has held ([`Cell::copy_from`]). `report`'s own cells are
     /// ignored (pass empty ones).
     pub(crate) fn place_report(
         &mut self,
@@ -162,28 +162,18 @@ impl StepOutput {
             self.reports.push(report);
             &mut self.reports[i]
         };
-        copy_cell(&mut slot.cell, cell);
+        slot.cell.copy_from(cell);
         match outer {
-            Some(c) => copy_cell(slot.outer_cell.get_or_insert_with(placeholder_cell), c),
+            Some(c) => slot
+                .outer_cell
+                .get_or_insert_with(placeholder_cell)
+                .copy_from(c),
             None => slot.outer_cell = None,
         }
     }
 }
 
-/// Makes `dst` a copy of `src` in `dst`'s own vertex storage. Storage that is too small
-/// is regrown to twice the count it must hold (at most twice the largest cell it has
-/// held, as `Vec`'s own doubling would give), so that a cell whose count creeps up from
-/// step to step regrows rarely.
-fn copy_cell(dst: &mut Cell, src: &Cell) {
-    let vertices = dst.reset(src.kind(), src.kernel());
-    let n = src.vertices().len();
-    if vertices.capacity() < n {
-        vertices.reserve(2 * n);
-    }
-    vertices.extend_from_slice(src.vertices());
-}
-
-/// A cell without storage, to fill a report's place until its real cell is swapped in.
+/// A cell without storage, to fill a report's place until its real cell is copied in.
 pub(crate) fn placeholder_cell() -> Cell {
     Cell::empty(CellKind::Voronoi, Point2::origin())
 }
