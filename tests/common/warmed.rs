@@ -1,7 +1,7 @@
 //! The planner bench's scenario and a planner warmed up on it, shared by the planner bench
 //! and tests/allocation.rs (each includes this file with `#[path]`).
 
-use coverage_control::planner::{Planner, RobotInput, StepInput};
+use coverage_control::planner::{Planner, StepInput};
 use coverage_control::sim::{DensitySpec, Scenario, run};
 use nalgebra::Vector2;
 
@@ -39,17 +39,10 @@ pub fn warmed<P: Planner>(s: &Scenario, mut planner: P) -> (P, StepInput) {
     let mut world = s.world().expect("a valid world");
     let density = s.density().expect("a valid density");
     run(&mut world, &mut planner, &density, s.steps, s.dt).expect("warm-up runs");
-    let input = StepInput {
-        dt: s.dt,
-        robots: planner
-            .robot_ids()
-            .into_iter()
-            .zip(world.sense())
-            .map(|(id, observations)| RobotInput {
-                observations,
-                ..RobotInput::new(id, Vector2::zeros())
-            })
-            .collect(),
-    };
+    // `run` checked that the planner's robots are the world's, in the same order.
+    let odometry = vec![Vector2::zeros(); planner.robot_ids().len()];
+    let input = world
+        .sensed_input(s.dt, &odometry)
+        .expect("one odometry per robot");
     (planner, input)
 }
