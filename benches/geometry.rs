@@ -2,7 +2,8 @@
 //! for N = 10 … 10,000 robots at unit mean spacing (a √N × √N square), radii 5–15 % of the
 //! spacing, tolerance 10⁻³; and our bounded Voronoi against geo's Voronoi clipped to the same
 //! square; and the planner's step (gV + dgV of the whole team, reused buffers) for 8 … 1,000
-//! robots in a 10 × 10 square with radii 0.1–0.3.
+//! robots in a 10 × 10 square with radii 0.1–0.3; the same gV and dgV at tolerances 10⁻⁶
+//! (`partition_1e-6`) and 1 (`partition_envelopes`: no arc sampled, the envelopes alone).
 
 use std::hint::black_box;
 
@@ -224,12 +225,43 @@ fn fine_tolerance(c: &mut Criterion) {
     group.finish();
 }
 
+/// The envelopes alone: gV and dgV at a tolerance so coarse that no arc takes more than a
+/// chord or two, into reused cells. What remains is the neighbour search and the envelope
+/// construction, the floor under any tolerance, and under any cell representation that
+/// would keep the arcs exact instead of sampling them.
+fn envelopes_only(c: &mut Criterion) {
+    const COARSE: f64 = 1.0;
+    let mut group = c.benchmark_group("partition_envelopes");
+    group.sample_size(10);
+    for n in [100, 1_000, 10_000] {
+        let (region, disks) = scenario(n);
+        let mut p = Partitioner::new();
+        let mut cells = Vec::new();
+        group.bench_with_input(BenchmarkId::new("guaranteed_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.guaranteed_cells_into(&region, &disks, COARSE, &mut cells)
+                    .expect("ok");
+                black_box(&cells);
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("dual_guaranteed_into", n), &n, |b, _| {
+            b.iter(|| {
+                p.dual_guaranteed_cells_into(&region, &disks, COARSE, &mut cells)
+                    .expect("ok");
+                black_box(&cells);
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     partitions,
     against_geo,
     planner_step,
     power,
-    fine_tolerance
+    fine_tolerance,
+    envelopes_only
 );
 criterion_main!(benches);

@@ -136,6 +136,24 @@ impl Constraint {
         Some(Self::new(kappa, delta, -side * 2.0 * a, branch))
     }
 
+    /// $\kappa$, the numerator.
+    #[inline]
+    pub(crate) fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// $v$, the denominator's direction part.
+    #[inline]
+    pub(crate) fn v(&self) -> Vector2<f64> {
+        self.v
+    }
+
+    /// $\sigma$, the denominator's constant.
+    #[inline]
+    pub(crate) fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
     /// Closest approach of the curve to the centre.
     pub(crate) fn min_rho(&self) -> f64 {
         self.min_rho

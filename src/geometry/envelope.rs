@@ -1,11 +1,13 @@
 //! The polar lower envelope $\rho(\theta) = \min_k \rho_k(\theta)$ of a set of [`Constraint`]s
 //! about one centre, and its conversion to a polygon.
 //!
-//! The envelope is a list of angular pieces, each owned by one constraint. Inserting a
-//! constraint splits the pieces it undercuts at the exact crossing directions (closed form, see
-//! [`Constraint::crossing_directions`]) and reassigns the sub-pieces where it is lower, tested at
-//! a direction inside each; the pieces are ordered by [`turn_of`], a pseudo-angle of one
-//! division. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
+//! The envelope is a list of angular pieces, each owned by one constraint. Many constraints
+//! at once are placed by one walk round the centre ([`Envelope::stage`], [`Envelope::settle`]):
+//! from each breakpoint to the first direction where another constraint rises above the
+//! owner. Inserting one constraint splits the pieces it undercuts at the exact crossing
+//! directions (closed form, see [`Constraint::crossing_directions`]) and reassigns the
+//! sub-pieces where it is lower, tested at a direction inside each; the pieces are ordered by
+//! [`turn_of`], a pseudo-angle of one division. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
 //! the hyperbola's own parameter $t$ ([`ArcPlan`]): on $x = a\cosh t$, $y = b\sinh t$ the
 //! sagitta of the chord over $[t - h, t + h]$ is exactly $(\cosh h - 1)\thinspace ab/|P'(t)|$, so the
 //! number of equal chords that keeps every sagitta at or below the tolerance follows in
@@ -13,7 +15,7 @@
 //! by the addition formulas (no square root per point).
 
 use nalgebra::{Point2, Vector2};
-use wide::f64x2;
+use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x2, f64x4};
 
 use super::cell::reserve_vertices;
 use super::constraint::Constraint;
@@ -42,6 +44,22 @@ pub(crate) struct Envelope {
     edits: Vec<Edit>,
     /// The curved pieces' sampling plans, between the passes of [`polygon`](Self::polygon).
     plans: Vec<ArcPlan>,
+    /// Where the constraints [`stage`](Self::stage)d since the last
+    /// [`settle`](Self::settle) begin (`None`: nothing staged).
+    staged_from: Option<usize>,
+    /// The staged constraints, when the walk gives up and they go in one by one.
+    unplaced: Vec<Constraint>,
+    /// The constraints four at a time, for the walk.
+    lanes: Vec<Lanes>,
+}
+
+/// Four constraints' $\kappa$, $v$ and $\sigma$, one per lane.
+#[derive(Debug, Clone, Copy)]
+struct Lanes {
+    kappa: f64x4,
+    vx: f64x4,
+    vy: f64x4,
+    sigma: f64x4,
 }
 
 /// One piece of the envelope: where it starts, and which constraint owns it.
@@ -151,6 +169,7 @@ impl Envelope {
         self.end_radius = other.end_radius;
         self.max_radius = other.max_radius;
         self.closed = other.closed;
+        self.staged_from = other.staged_from;
     }
 
     /// The point of the boundary that `center` is taken at: its foot on the one region edge
@@ -184,6 +203,7 @@ impl Envelope {
         self.center = center;
         self.constraints.clear();
         self.pieces.clear();
+        self.staged_from = None;
         let v = region.vertices();
         let n = v.len();
         for k in 0..n {
@@ -316,6 +336,165 @@ impl Envelope {
             self.constraints.push(c);
             self.splice();
         }
+    }
+
+    /// Adds `c` for the next [`settle`](Self::settle), which places every constraint staged
+    /// since the last one at once; until then the pieces (and
+    /// [`max_radius`](Self::max_radius)) are those of before. A constraint that starts
+    /// beyond the envelope's farthest point cannot lower it and is not kept.
+    pub(crate) fn stage(&mut self, c: Constraint) {
+        if c.min_rho() >= self.max_radius {
+            return;
+        }
+        if self.staged_from.is_none() {
+            self.staged_from = Some(self.constraints.len());
+        }
+        self.constraints.push(c);
+    }
+
+    /// Places the constraints staged since the last call: one [`walk`](Self::walk) round the
+    /// centre over all the constraints rebuilds the pieces; where the walk does not vouch
+    /// for its result (an open envelope, a meeting of three it cannot order), the staged
+    /// constraints are inserted one by one instead. Either way the envelope is then the
+    /// lower envelope of every constraint, to rounding. Returns whether the walk did it.
+    pub(crate) fn settle(&mut self) -> bool {
+        let Some(from) = self.staged_from.take() else {
+            return true;
+        };
+        if self.walk() {
+            return true;
+        }
+        let mut unplaced = std::mem::take(&mut self.unplaced);
+        unplaced.clear();
+        unplaced.extend(self.constraints.drain(from..));
+        for c in &unplaced {
+            self.insert(*c);
+        }
+        self.unplaced = unplaced;
+        false
+    }
+
+    /// Rebuilds the pieces of a closed envelope from all its constraints at once, going
+    /// counter-clockwise round the centre.
+    ///
+    /// With $u_k = 1/\rho_k = (\omega\cdot v_k + \sigma_k)/\kappa_k$, affine in the direction
+    /// $\omega$, the envelope is the largest $u_k$. The walk starts at the closest approach of
+    /// the nearest curve (the largest value any $u_k$ takes, so that curve owns it); from
+    /// each breakpoint the next is the first direction counter-clockwise where another
+    /// constraint rises above the owner: where $\kappa_c\kappa_k(u_k - u_c) =
+    /// \omega\cdot(A, B) - C$ turns positive, $(A, B)$ and $C$ as in
+    /// [`Constraint::crossing_directions`], the direction $(A, B)\thinspace C - (A, B)^\perp
+    /// \sqrt{|(A, B)|^2 - C^2}$ (one square root, no division; candidates with $|C| \ge
+    /// |(A, B)|$ never cross and cost none). Each step costs one pass over the constraints,
+    /// and there are at most $2K$ pieces for $K$ constraints.
+    ///
+    /// Returns `false`, with the pieces as they were, for an open envelope, for a start or
+    /// a turn it cannot close (a tie where the walk starts, a constraint below the owner
+    /// everywhere, more steps than pieces can be): rounding at a meeting of three curves,
+    /// which the one-by-one insertion orders by its tests at interior directions.
+    fn walk(&mut self) -> bool {
+        if !self.closed {
+            return false;
+        }
+        let cs = &self.constraints[..];
+        let mut c0 = 0;
+        for (k, ck) in cs.iter().enumerate().skip(1) {
+            if ck.min_rho() < cs[c0].min_rho() {
+                c0 = k;
+            }
+        }
+        // Unused lanes hold zeros: like the owner itself, they never cross anything.
+        self.lanes.clear();
+        for chunk in cs.chunks(4) {
+            let lane = |f: &dyn Fn(&Constraint) -> f64| {
+                let mut a = [0.0; 4];
+                for (x, c) in a.iter_mut().zip(chunk) {
+                    *x = f(c);
+                }
+                f64x4::new(a)
+            };
+            self.lanes.push(Lanes {
+                kappa: lane(&|c| c.kappa()),
+                vx: lane(&|c| c.v().x),
+                vy: lane(&|c| c.v().y),
+                sigma: lane(&|c| c.sigma()),
+            });
+        }
+        let w0 = *cs[c0].closest_direction();
+        let out = &mut self.scratch;
+        out.clear();
+        out.push(Piece {
+            theta: turn_of(&w0),
+            dir: w0,
+            owner: c0,
+            radius: f64::NAN,
+        });
+        // The walk's position: the breakpoint's direction as computed (not normalised, so
+        // that the pair that made it sees it at exactly zero), its unit direction and turn.
+        let (mut c, mut at, mut ws, mut ts) = (c0, w0, w0, out[0].theta);
+        for _ in 0..2 * cs.len() + 4 {
+            let first = out.len() == 1;
+            // What is left of the turn before the start again.
+            let left = if first {
+                TURN
+            } else {
+                turn_of(&Vector2::new(at.dot(&w0), cross(&at, &w0)))
+            };
+            let Some((alpha, up, k)) = next_rise(&self.lanes, &cs[c], &at) else {
+                return false;
+            };
+            if k == usize::MAX || alpha >= left {
+                // Round once: the owner there must be the one the walk started with.
+                if c != c0 || first {
+                    return false;
+                }
+                let last = out.pop().expect("two pieces or more");
+                out[0].theta = last.theta - TURN;
+                out[0].dir = last.dir;
+                std::mem::swap(&mut self.pieces, &mut self.scratch);
+                self.end = self.pieces[0].theta + TURN;
+                self.end_dir = self.pieces[0].dir;
+                self.end_radius = f64::NAN;
+                self.fill_radii();
+                return true;
+            }
+            if alpha == 0.0 {
+                // It takes over where the owner's piece starts: that piece has no width.
+                if first {
+                    return false;
+                }
+                out.pop();
+                if out.last().is_some_and(|p| p.owner == k) {
+                    c = k;
+                    continue;
+                }
+                out.push(Piece {
+                    theta: ts,
+                    dir: ws,
+                    owner: k,
+                    radius: f64::NAN,
+                });
+            } else {
+                let w = up / up.norm();
+                let mut t = turn_of(&w);
+                while t <= ts {
+                    t += TURN;
+                }
+                if alpha < HALF_TURN && t - ts > HALF_TURN {
+                    // Rounding put a direction just past `ws` at or before it.
+                    t = ts;
+                }
+                out.push(Piece {
+                    theta: t,
+                    dir: w,
+                    owner: k,
+                    radius: f64::NAN,
+                });
+                (at, ws, ts) = (up, w, t);
+            }
+            c = k;
+        }
+        false
     }
 
     /// [`insert`](Self::insert) with the splice as it was first written (a push per piece,
@@ -1053,6 +1232,75 @@ fn cosh_sinh(u: f64) -> (f64, f64) {
 /// already ends `out` merges into it, as in every push; consecutive pieces of `old` have
 /// different owners, so only the run's first could.
 #[inline]
+/// The first constraint to rise above `owner` counter-clockwise from the direction `at`
+/// (any length), for [`Envelope::walk`]: its [`turn_of`]-turn from `at` (0 for one that rises
+/// there, or just before by rounding), the direction where it rises (length $|(A, B)|^2$) and
+/// its index (`usize::MAX` if none rises anywhere). `None` if some constraint is above the
+/// owner everywhere, or the arithmetic gave a NaN. Four constraints a lane each, no branch
+/// per constraint.
+fn next_rise(
+    lanes: &[Lanes],
+    owner: &Constraint,
+    at: &Vector2<f64>,
+) -> Option<(f64, Vector2<f64>, usize)> {
+    let (kc, sc) = (f64x4::splat(owner.kappa()), f64x4::splat(owner.sigma()));
+    let (vcx, vcy) = (f64x4::splat(owner.v().x), f64x4::splat(owner.v().y));
+    let (atx, aty) = (f64x4::splat(at.x), f64x4::splat(at.y));
+    let zero = f64x4::splat(0.0);
+    let inf = f64x4::splat(f64::INFINITY);
+    let mut best = (inf, zero, zero, f64x4::splat(f64::MAX));
+    let mut bad = f64x4::splat(0.0).cmp_gt(zero);
+    let mut index = f64x4::new([0.0, 1.0, 2.0, 3.0]);
+    for l in lanes {
+        let abx = l.vx * kc - vcx * l.kappa;
+        let aby = l.vy * kc - vcy * l.kappa;
+        let rhs = l.kappa * sc - kc * l.sigma;
+        let gap = (abx * abx + aby * aby) - rhs * rhs;
+        bad = bad | (gap.cmp_le(zero) & rhs.cmp_lt(zero)) | gap.is_nan();
+        let s = gap.max(zero).sqrt();
+        let upx = abx * rhs + aby * s;
+        let upy = aby * rhs - abx * s;
+        let x = atx * upx + aty * upy;
+        let y = atx * upy - aty * upx;
+        let q = y / (x.abs() + y.abs());
+        let right = y.cmp_ge(zero).blend(q, q + f64x4::splat(TURN));
+        let key = x.cmp_ge(zero).blend(right, f64x4::splat(HALF_TURN) - q);
+        let key = key.cmp_gt(f64x4::splat(TURN - 1e-9)).blend(zero, key);
+        let key = gap.cmp_gt(zero).blend(key, inf);
+        let better = key.cmp_lt(best.0);
+        best = (
+            better.blend(key, best.0),
+            better.blend(upx, best.1),
+            better.blend(upy, best.2),
+            better.blend(index, best.3),
+        );
+        index += f64x4::splat(4.0);
+    }
+    if bad.any() {
+        return None;
+    }
+    let (keys, xs, ys, ks) = (
+        best.0.to_array(),
+        best.1.to_array(),
+        best.2.to_array(),
+        best.3.to_array(),
+    );
+    let mut pick = 0;
+    for j in 1..4 {
+        if keys[j] < keys[pick] || (keys[j] == keys[pick] && ks[j] < ks[pick]) {
+            pick = j;
+        }
+    }
+    if keys[pick] == f64::INFINITY {
+        return Some((f64::INFINITY, Vector2::zeros(), usize::MAX));
+    }
+    Some((
+        keys[pick],
+        Vector2::new(xs[pick], ys[pick]),
+        ks[pick] as usize,
+    ))
+}
+
 fn copy_untouched(out: &mut Vec<Piece>, old: &[Piece], mut from: usize, to: usize) {
     while from < to {
         let same_left = from == 0 || out.last().is_some_and(|p| p.owner == old[from - 1].owner);
@@ -1192,6 +1440,40 @@ mod tests {
         }
     }
 
+    /// Zero radii on a lattice: every cell vertex is a meeting of three bisectors, where
+    /// the walk's rounding may not order the three (it then gives up and the constraints go
+    /// in one by one). Either way the cell is the lattice's hexagon.
+    #[test]
+    fn meetings_of_three_give_the_lattice_cell() {
+        let region =
+            ConvexPolygon::rectangle(Point2::new(-5.0, -5.0), Point2::new(5.0, 5.0)).unwrap();
+        let c = Point2::new(0.0, 0.0);
+        let mut env = Envelope::default();
+        env.reset(&region, c, 1e-12);
+        let h = 3f64.sqrt() / 2.0;
+        for (x, y) in [
+            (1.0, 0.0),
+            (0.5, h),
+            (-0.5, h),
+            (-1.0, 0.0),
+            (-0.5, -h),
+            (0.5, -h),
+            (2.0, 0.0),
+            (1.5, h),
+            (0.0, 2.0 * h),
+        ] {
+            let q = Point2::new(x, y);
+            env.stage(Constraint::guaranteed(&c, 0.0, &q, 0.0).unwrap());
+        }
+        env.settle();
+        let mut out = Vec::new();
+        env.polygon(1e-3, usize::MAX, &mut out);
+        assert_eq!(out.len(), 6, "{out:?}");
+        for p in &out {
+            assert!(((p - c).norm() - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        }
+    }
+
     /// An independent frame of the hyperbola $|q - c_j| - |q - c_i| = \pm 2a$ of two disks:
     /// centre, unit axis towards $c_j$, unit normal, $a$, $b$, and the sign of the branch.
     struct Frame {
@@ -1252,6 +1534,27 @@ mod tests {
             self.bisection_chords(u, w, tol, depth + 1)
                 + self.bisection_chords(w, v, tol, depth + 1)
         }
+    }
+
+    /// The gV (or, `dual`, dgV) constraints of the disk (`c`, `ri`) against disks
+    /// `(x, y, r)`, those that exist (disks apart).
+    fn constraints_about(
+        c: &Point2<f64>,
+        ri: f64,
+        sites: &[(f64, f64, f64)],
+        dual: bool,
+    ) -> Vec<Constraint> {
+        sites
+            .iter()
+            .filter_map(|&(x, y, rj)| {
+                let q = Point2::new(x, y);
+                if dual {
+                    Constraint::dual(c, ri, &q, rj)
+                } else {
+                    Constraint::guaranteed(c, ri, &q, rj)
+                }
+            })
+            .collect()
     }
 
     /// The radii at every breakpoint and at the end recomputed from scratch: what the kept
@@ -1328,14 +1631,7 @@ mod tests {
             let mut env = Envelope::default();
             env.reset(&region, c, 1e-12);
             let mut reference = env.clone();
-            for (x, y, rj) in sites {
-                let q = Point2::new(x, y);
-                let constraint = if dual {
-                    Constraint::dual(&c, ri, &q, rj)
-                } else {
-                    Constraint::guaranteed(&c, ri, &q, rj)
-                };
-                let Some(constraint) = constraint else { continue };
+            for constraint in constraints_about(&c, ri, &sites, dual) {
                 env.insert(constraint);
                 reference.insert_reference(constraint);
                 // The same pieces as the reference splice's, bit for bit.
@@ -1366,6 +1662,62 @@ mod tests {
                     proptest::prop_assert!(next > p.theta);
                 }
             }
+        }
+
+        /// One walk over staged constraints gives the envelope that inserting them one by
+        /// one gives: every breakpoint on the brute-force minimum, every piece's owner the
+        /// lowest constraint inside it, the same polygon. Centres inside the region walk;
+        /// on an edge (an open envelope) the staged constraints go in one by one.
+        #[test]
+        fn a_walk_gives_the_envelope_of_its_constraints(
+            (cx, cy) in (0.0..4.0f64, 0.0..4.0f64),
+            sites in proptest::collection::vec((-1.0..5.0f64, -1.0..5.0f64, 0.0..0.3f64), 1..24),
+            ri in 0.0..0.2f64,
+            dual in proptest::bool::ANY,
+            edge in proptest::bool::ANY,
+        ) {
+            let region =
+                ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(4.0, 4.0)).unwrap();
+            let c = if edge { Point2::new(cx, 0.0) } else { Point2::new(cx, cy) };
+            let mut walked = Envelope::default();
+            walked.reset(&region, c, 1e-12);
+            let mut inserted = walked.clone();
+            for constraint in constraints_about(&c, ri, &sites, dual) {
+                walked.stage(constraint);
+                inserted.insert(constraint);
+            }
+            // Random inputs meet no ties: a closed envelope is walked.
+            let by_walk = walked.settle();
+            proptest::prop_assert!(by_walk || edge);
+            let scale = 1.0 + walked.max_radius();
+            proptest::prop_assert!((walked.max_radius() - inserted.max_radius()).abs() <= 1e-9 * scale);
+            let m = walked.pieces.len();
+            for (k, p) in walked.pieces.iter().enumerate() {
+                let r = walked.radius_along(&p.dir);
+                proptest::prop_assert!((p.radius - r).abs() <= 1e-9 * scale, "breakpoint {k}: {} vs {r}", p.radius);
+                let next = walked.pieces.get(k + 1).map_or(walked.end, |q| q.theta);
+                proptest::prop_assert!(next >= p.theta);
+                // The owner is the envelope inside its piece.
+                let end_dir = walked.pieces.get(k + 1).map_or(walked.end_dir, |q| q.dir);
+                if next - p.theta > 1e-6 && m > 1 {
+                    let mid = if next - p.theta < NARROW {
+                        let s = p.dir + end_dir;
+                        s / s.norm()
+                    } else {
+                        direction_at(0.5 * (p.theta + next))
+                    };
+                    let own = walked.constraints[p.owner].rho(&mid);
+                    let low = walked.radius_along(&mid);
+                    proptest::prop_assert!(own <= low + 1e-9 * scale, "piece {k}: {own} above {low}");
+                }
+            }
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            walked.polygon(1e-3, usize::MAX, &mut a);
+            inserted.polygon(1e-3, usize::MAX, &mut b);
+            let area = |v: &[Point2<f64>]| {
+                0.5 * (0..v.len()).map(|k| cross(&v[k].coords, &v[(k + 1) % v.len()].coords)).sum::<f64>()
+            };
+            proptest::prop_assert!((area(&a) - area(&b)).abs() <= 1e-9 * scale * scale);
         }
 
         /// The two-lane points are the scalar ones, bit for bit.

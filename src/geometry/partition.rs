@@ -382,6 +382,13 @@ pub(crate) fn check_index(index: usize, len: usize) -> Result<()> {
     Ok(())
 }
 
+/// The radius of a robot's first team search, about its nearest ring of neighbours
+/// (measured best): the neighbours within it are placed in one walk
+/// ([`Envelope::settle`]), those beyond one by one.
+fn first_ring(region: &ConvexPolygon, robots: usize, r_max: f64) -> f64 {
+    2.0 * (region.area() / robots as f64).sqrt() + r_max
+}
+
 /// The tolerance checked, and raised to the floor [`TOLERANCE_FLOOR_REL`] of the region.
 fn check_tolerance(region: &ConvexPolygon, tolerance: f64) -> Result<f64> {
     Ok(ensure_positive("tolerance", tolerance)?.max(region.tolerance(TOLERANCE_FLOOR_REL)))
@@ -419,6 +426,9 @@ struct Build {
     gv_on: bool,
     dgv_on: bool,
     gv_empty: bool,
+    /// Whether [`feed`](Partitioner::feed) stages constraints for one walk
+    /// ([`Envelope::settle`]) or inserts them one by one.
+    staging: bool,
     /// Robots this close are treated as overlapping disks ([`NEAR_REL`]).
     near: f64,
 }
@@ -430,7 +440,9 @@ impl Partitioner {
     }
 
     /// Builds robot `i`'s envelopes from neighbours visited in increasing distance, stopping
-    /// at the pruning bounds. Returns whether gVᵢ is empty (a neighbour's disk meets Dᵢ).
+    /// at the pruning bounds, as the team search does (see [`first_ring`]: the same
+    /// constraints placed the same way, so the same cells to the bit). Returns whether gVᵢ
+    /// is empty (a neighbour's disk meets Dᵢ).
     fn build(
         &mut self,
         region: &ConvexPolygon,
@@ -440,10 +452,13 @@ impl Partitioner {
         neighbours: impl Iterator<Item = (usize, f64)>,
         wanted: Wanted,
     ) -> Result<bool> {
-        self.build_with(region, disks, i, r_max, neighbours, wanted, true)
+        let ring = first_ring(region, disks.len(), r_max);
+        self.build_with(region, disks, i, r_max, neighbours, wanted, true, ring)
     }
 
-    /// [`build`](Self::build), with pruning optional (off: every neighbour is inserted).
+    /// [`build`](Self::build), with pruning optional (off: every neighbour is inserted);
+    /// the neighbours within `ring` (which must come first) are placed by one walk, the
+    /// rest one by one.
     #[allow(clippy::too_many_arguments)]
     fn build_with(
         &mut self,
@@ -454,13 +469,24 @@ impl Partitioner {
         neighbours: impl Iterator<Item = (usize, f64)>,
         wanted: Wanted,
         prune: bool,
+        ring: f64,
     ) -> Result<bool> {
         let mut build = self.start(region, disks, i, r_max, wanted, prune);
         for (j, d) in neighbours {
-            if !self.feed(&mut build, disks, j, d)? {
-                break;
+            if build.staging && d > ring {
+                self.settle();
+                build.staging = false;
+            }
+            match self.feed(&mut build, disks, j, d) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    self.settle();
+                    return Err(e);
+                }
             }
         }
+        self.settle();
         Ok(build.gv_empty)
     }
 
@@ -500,6 +526,7 @@ impl Partitioner {
             gv_on: wanted.gv,
             dgv_on: wanted.dgv,
             gv_empty: false,
+            staging: true,
             near: region.tolerance(NEAR_REL),
         }
     }
@@ -536,6 +563,7 @@ impl Partitioner {
         }
         if b.gv_on {
             match Constraint::guaranteed(&ci, ri, &cj, rj) {
+                Some(c) if b.staging => self.gv.stage(c),
                 Some(c) => self.gv.insert(c),
                 None => {
                     b.gv_empty = true;
@@ -546,9 +574,19 @@ impl Partitioner {
         if b.dgv_on
             && let Some(c) = Constraint::dual(&ci, ri, &cj, rj)
         {
-            self.dgv.insert(c);
+            if b.staging {
+                self.dgv.stage(c);
+            } else {
+                self.dgv.insert(c);
+            }
         }
         Ok(true)
+    }
+
+    /// Places what [`feed`](Self::feed) staged in both envelopes.
+    fn settle(&mut self) {
+        // Walked or inserted one by one, the envelopes are the same.
+        let _ = (self.gv.settle(), self.dgv.settle());
     }
 
     /// A distance beyond which [`feed`](Self::feed) accepts no robot now (nor later: the
@@ -567,10 +605,11 @@ impl Partitioner {
     /// Feeds robot `i`'s neighbours from the team's grid or tree, nearest first (ties by index, as
     /// [`sort_by_distance`](Self::sort_by_distance)), stopping at the pruning bounds.
     ///
-    /// Range queries replace a nearest-neighbour walk: the robots within `guess` in order,
-    /// then, while the envelopes still reach farther, the next annulus out to the current
-    /// [`reach`](Self::reach) (beyond which nothing can be accepted any more) or to twice
-    /// the radius searched so far, whichever is nearer.
+    /// Range queries replace a nearest-neighbour search: the robots within `guess` (the
+    /// [`first_ring`], placed by one walk per envelope), then, while the envelopes still
+    /// reach farther, the next annulus out to the current [`reach`](Self::reach) (beyond
+    /// which nothing can be accepted any more) or to twice the radius searched so far,
+    /// whichever is nearer, its robots inserted one by one.
     fn feed_from(
         &mut self,
         b: &mut Build,
@@ -593,11 +632,16 @@ impl Partitioner {
                     }
                     Err(e) => {
                         self.by_distance = order;
+                        self.settle();
                         return Err(e);
                     }
                 }
             }
             self.by_distance = order;
+            // The first ring is placed by one walk; the few robots of later rings that can
+            // still cut the cells go in one by one.
+            self.settle();
+            b.staging = false;
             let reach = self.reach(b);
             if !go_on || reach <= outer {
                 return Ok(());
@@ -899,14 +943,12 @@ impl Partitioner {
         if wanted.dgv {
             new_dgv.resize_with(n, || blank(CellKind::DualGuaranteed));
         }
-        // First range-query radius: about the nearest ring of neighbours (measured best).
-        let spacing = (region.area() / n as f64).sqrt();
         let job = Job {
             region,
             disks,
             near,
             r_max,
-            guess: 1.5 * spacing + r_max,
+            guess: first_ring(region, n, r_max),
             tolerance,
             wanted,
         };
@@ -1185,8 +1227,17 @@ mod tests {
         let all: Vec<(usize, f64)> = (0..disks.len())
             .map(|j| (j, (disks[j].center() - ci).norm()))
             .collect();
-        p.build_with(region, disks, i, 0.0, all.into_iter(), wanted, false)
-            .unwrap()
+        p.build_with(
+            region,
+            disks,
+            i,
+            0.0,
+            all.into_iter(),
+            wanted,
+            false,
+            f64::INFINITY,
+        )
+        .unwrap()
     }
 
     /// Team cells against all-pairs cells, robot by robot, and against the per-robot calls.
