@@ -51,6 +51,8 @@ pub(crate) struct Envelope {
     unplaced: Vec<Constraint>,
     /// The constraints four at a time, for the walk.
     lanes: Vec<Lanes>,
+    /// How many of the constraints, at the front, are the region's edges.
+    edges: usize,
 }
 
 /// Four constraints' $\kappa$, $v$ and $\sigma$, one per lane.
@@ -170,6 +172,7 @@ impl Envelope {
         self.max_radius = other.max_radius;
         self.closed = other.closed;
         self.staged_from = other.staged_from;
+        self.edges = other.edges;
     }
 
     /// The point of the boundary that `center` is taken at: its foot on the one region edge
@@ -210,6 +213,7 @@ impl Envelope {
             self.constraints
                 .push(Constraint::edge(&center, &v[k], &v[(k + 1) % n]));
         }
+        self.edges = n;
         let on_edge = |k: usize| self.constraints[k].min_rho() <= boundary_eps;
         // First edge of the visible chain: one whose predecessor passes through the centre.
         let first = (0..n).find(|&k| !on_edge(k) && on_edge((k + n - 1) % n));
@@ -361,7 +365,13 @@ impl Envelope {
         let Some(from) = self.staged_from.take() else {
             return true;
         };
-        if self.walk() {
+        // The region's edges cannot cut a cell that stays nearer than all of them: first
+        // without them (a quarter fewer lanes for a cell among neighbours), then with them.
+        let nearest_edge = self.constraints[..self.edges]
+            .iter()
+            .map(Constraint::min_rho)
+            .fold(f64::INFINITY, f64::min);
+        if self.walk(self.edges, nearest_edge) || self.walk(0, f64::INFINITY) {
             return true;
         }
         let mut unplaced = std::mem::take(&mut self.unplaced);
@@ -384,19 +394,22 @@ impl Envelope {
     /// constraint rises above the owner: where $\kappa_c\kappa_k(u_k - u_c) =
     /// \omega\cdot(A, B) - C$ turns positive, $(A, B)$ and $C$ as in
     /// [`Constraint::crossing_directions`], the direction $(A, B)\thinspace C - (A, B)^\perp
-    /// \sqrt{|(A, B)|^2 - C^2}$ (one square root, no division; candidates with $|C| \ge
-    /// |(A, B)|$ never cross and cost none). Each step costs one pass over the constraints,
-    /// and there are at most $2K$ pieces for $K$ constraints.
+    /// \sqrt{|(A, B)|^2 - C^2}$ (one square root, no division; pairs with $|C| \ge |(A, B)|$
+    /// never cross). Each step costs one pass over the constraints, and there are at most
+    /// $2K$ pieces for $K$ constraints. Only the constraints from index `first` on take
+    /// part, and the result is kept only if it lies within `limit` of the centre (the
+    /// nearest of those left out).
     ///
-    /// Returns `false`, with the pieces as they were, for an open envelope, for a start or
-    /// a turn it cannot close (a tie where the walk starts, a constraint below the owner
-    /// everywhere, more steps than pieces can be): rounding at a meeting of three curves,
-    /// which the one-by-one insertion orders by its tests at interior directions.
-    fn walk(&mut self) -> bool {
-        if !self.closed {
+    /// Returns `false`, with the pieces as they were, for an open envelope, a result beyond
+    /// `limit`, or a start or turn it cannot close (a tie where the walk starts, a
+    /// constraint below the owner everywhere, more steps than pieces can be): rounding at a
+    /// meeting of three curves, which the one-by-one insertion orders by its tests at
+    /// interior directions.
+    fn walk(&mut self, first: usize, limit: f64) -> bool {
+        if !self.closed || first >= self.constraints.len() {
             return false;
         }
-        let cs = &self.constraints[..];
+        let cs = &self.constraints[first..];
         let mut c0 = 0;
         for (k, ck) in cs.iter().enumerate().skip(1) {
             if ck.min_rho() < cs[c0].min_rho() {
@@ -426,16 +439,16 @@ impl Envelope {
         out.push(Piece {
             theta: turn_of(&w0),
             dir: w0,
-            owner: c0,
+            owner: first + c0,
             radius: f64::NAN,
         });
         // The walk's position: the breakpoint's direction as computed (not normalised, so
         // that the pair that made it sees it at exactly zero), its unit direction and turn.
         let (mut c, mut at, mut ws, mut ts) = (c0, w0, w0, out[0].theta);
         for _ in 0..2 * cs.len() + 4 {
-            let first = out.len() == 1;
+            let at_start = out.len() == 1;
             // What is left of the turn before the start again.
-            let left = if first {
+            let left = if at_start {
                 TURN
             } else {
                 turn_of(&Vector2::new(at.dot(&w0), cross(&at, &w0)))
@@ -445,33 +458,40 @@ impl Envelope {
             };
             if k == usize::MAX || alpha >= left {
                 // Round once: the owner there must be the one the walk started with.
-                if c != c0 || first {
+                if c != c0 || at_start {
                     return false;
                 }
                 let last = out.pop().expect("two pieces or more");
                 out[0].theta = last.theta - TURN;
                 out[0].dir = last.dir;
+                let kept = (self.end, self.end_dir, self.end_radius, self.max_radius);
                 std::mem::swap(&mut self.pieces, &mut self.scratch);
                 self.end = self.pieces[0].theta + TURN;
                 self.end_dir = self.pieces[0].dir;
                 self.end_radius = f64::NAN;
                 self.fill_radii();
-                return true;
+                if self.max_radius < limit && (first == 0 || self.bounded()) {
+                    return true;
+                }
+                // Not within `limit`: the constraints left out may cut it. As it was.
+                std::mem::swap(&mut self.pieces, &mut self.scratch);
+                (self.end, self.end_dir, self.end_radius, self.max_radius) = kept;
+                return false;
             }
             if alpha == 0.0 {
                 // It takes over where the owner's piece starts: that piece has no width.
-                if first {
+                if at_start {
                     return false;
                 }
                 out.pop();
-                if out.last().is_some_and(|p| p.owner == k) {
+                if out.last().is_some_and(|p| p.owner == first + k) {
                     c = k;
                     continue;
                 }
                 out.push(Piece {
                     theta: ts,
                     dir: ws,
-                    owner: k,
+                    owner: first + k,
                     radius: f64::NAN,
                 });
             } else {
@@ -487,7 +507,7 @@ impl Envelope {
                 out.push(Piece {
                     theta: t,
                     dir: w,
-                    owner: k,
+                    owner: first + k,
                     radius: f64::NAN,
                 });
                 (at, ws, ts) = (up, w, t);
@@ -495,6 +515,26 @@ impl Envelope {
             c = k;
         }
         false
+    }
+
+    /// Whether every piece's owner bounds the radius all along the piece (its denominator
+    /// $\omega\cdot v + \sigma$ positive there), so that the largest radius is at the
+    /// breakpoints. Without the region's edges the largest $u_k$ may be negative somewhere
+    /// (no bound), inside a piece whose ends are finite. The denominator is a sinusoid
+    /// smallest at $-\hat v$: positive on a piece iff positive at both ends and $-\hat v$
+    /// lies outside it.
+    fn bounded(&self) -> bool {
+        let m = self.pieces.len();
+        (0..m).all(|k| {
+            let p = &self.pieces[k];
+            let end = self.pieces.get(k + 1).map_or(self.end_dir, |q| q.dir);
+            let c = &self.constraints[p.owner];
+            let den = |w: &Vector2<f64>| w.dot(&c.v()) + c.sigma();
+            let relative =
+                |w: &Vector2<f64>| turn_of(&Vector2::new(p.dir.dot(w), cross(&p.dir, w)));
+            let away = -c.v();
+            den(&p.dir) > 0.0 && den(&end) > 0.0 && relative(&away) > relative(&end)
+        })
     }
 
     /// [`insert`](Self::insert) with the splice as it was first written (a push per piece,
@@ -1718,6 +1758,44 @@ mod tests {
                 0.5 * (0..v.len()).map(|k| cross(&v[k].coords, &v[(k + 1) % v.len()].coords)).sum::<f64>()
             };
             proptest::prop_assert!((area(&a) - area(&b)).abs() <= 1e-9 * scale * scale);
+        }
+
+        /// A few dgV (or gV) neighbours far inside a large region: without the region's edges
+        /// the walk may leave directions with no bound at all, inside pieces whose ends are
+        /// finite; such a walk must not stand for the envelope (which the edges bound).
+        #[test]
+        fn a_walk_without_the_edges_stands_only_when_bounded(
+            neighbours in proptest::collection::vec((0.0..std::f64::consts::TAU, 0.5..2.0f64, 0.0..0.45f64), 1..5),
+            ri in 0.0..0.45f64,
+            dual in proptest::bool::ANY,
+        ) {
+            let region =
+                ConvexPolygon::rectangle(Point2::new(-50.0, -50.0), Point2::new(50.0, 50.0)).unwrap();
+            let c = Point2::new(0.3, -0.2);
+            let sites: Vec<(f64, f64, f64)> = neighbours
+                .iter()
+                .map(|&(a, d, r)| (c.x + d * a.cos(), c.y + d * a.sin(), r))
+                .collect();
+            let mut walked = Envelope::default();
+            walked.reset(&region, c, 1e-12);
+            for constraint in constraints_about(&c, ri, &sites, dual) {
+                walked.stage(constraint);
+            }
+            walked.settle();
+            let scale = 1.0 + walked.max_radius();
+            for j in 0..720 {
+                let w = direction_at(j as f64 / 180.0);
+                let low = walked.radius_along(&w);
+                // The piece that holds `w`.
+                let t = turn_of(&w);
+                let holds = |k: usize| {
+                    let start = walked.pieces[k].theta;
+                    (t - start).rem_euclid(TURN) <= walked.piece_end_angle(k) - start
+                };
+                let Some(k) = (0..walked.pieces.len()).find(|&k| holds(k)) else { continue };
+                let own = walked.constraints[walked.pieces[k].owner].rho(&w);
+                proptest::prop_assert!(own <= low * (1.0 + 1e-9) + 1e-9 * scale, "direction {j}: piece {k} gives {own}, the envelope {low}");
+            }
         }
 
         /// The two-lane points are the scalar ones, bit for bit.
