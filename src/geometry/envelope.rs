@@ -7,8 +7,9 @@
 //! owner. Inserting one constraint splits the pieces it undercuts at the exact crossing
 //! directions (closed form, see [`Constraint::crossing_directions`]) and reassigns the
 //! sub-pieces where it is lower, tested at a direction inside each; the pieces are ordered by
-//! [`turn_of`], a pseudo-angle of one division. Straight pieces become polygon edges; curved (hyperbolic) pieces are sampled in
-//! the hyperbola's own parameter $t$ ([`ArcPlan`]): on $x = a\cosh t$, $y = b\sinh t$ the
+//! [`turn_of`], a pseudo-angle of one division. Straight pieces become polygon edges; curved
+//! (hyperbolic) pieces are sampled in the hyperbola's own parameter $t$ ([`ArcPlan`]): on
+//! $x = a\cosh t$, $y = b\sinh t$ the
 //! sagitta of the chord over $[t - h, t + h]$ is exactly $(\cosh h - 1)\thinspace ab/|P'(t)|$, so the
 //! number of equal chords that keeps every sagitta at or below the tolerance follows in
 //! closed form; the points come from anchors and a table of $(\cosh j\Delta, \sinh j\Delta)$
@@ -356,6 +357,15 @@ impl Envelope {
         self.constraints.push(c);
     }
 
+    /// [`stage`](Self::stage)s `c` if `staged`, else [`insert`](Self::insert)s it.
+    pub(crate) fn add(&mut self, c: Constraint, staged: bool) {
+        if staged {
+            self.stage(c);
+        } else {
+            self.insert(c);
+        }
+    }
+
     /// Places the constraints staged since the last call: one [`walk`](Self::walk) round the
     /// centre over all the constraints rebuilds the pieces; where the walk does not vouch
     /// for its result (an open envelope, a meeting of three it cannot order), the staged
@@ -448,11 +458,7 @@ impl Envelope {
         for _ in 0..2 * cs.len() + 4 {
             let at_start = out.len() == 1;
             // What is left of the turn before the start again.
-            let left = if at_start {
-                TURN
-            } else {
-                turn_of(&Vector2::new(at.dot(&w0), cross(&at, &w0)))
-            };
+            let left = if at_start { TURN } else { turn_from(&at, &w0) };
             let Some((alpha, up, k)) = next_rise(&self.lanes, &cs[c], &at) else {
                 return false;
             };
@@ -530,10 +536,10 @@ impl Envelope {
             let end = self.pieces.get(k + 1).map_or(self.end_dir, |q| q.dir);
             let c = &self.constraints[p.owner];
             let den = |w: &Vector2<f64>| w.dot(&c.v()) + c.sigma();
-            let relative =
-                |w: &Vector2<f64>| turn_of(&Vector2::new(p.dir.dot(w), cross(&p.dir, w)));
             let away = -c.v();
-            den(&p.dir) > 0.0 && den(&end) > 0.0 && relative(&away) > relative(&end)
+            den(&p.dir) > 0.0
+                && den(&end) > 0.0
+                && turn_from(&p.dir, &away) > turn_from(&p.dir, &end)
         })
     }
 
@@ -1265,19 +1271,31 @@ fn cosh_sinh(u: f64) -> (f64, f64) {
     ((e + 1.0) - s, s.copysign(u))
 }
 
-/// Appends the untouched pieces `from..to` of `old` to `out` as [`Envelope::splice`]
-/// rebuilds them: a piece keeps its start radius if its left neighbour is unchanged, which
-/// holds inside the run and, for the run's first piece, if `out` ends with the owner of
-/// `old[from − 1]` (the very first piece is settled by the caller). A piece whose owner
-/// already ends `out` merges into it, as in every push; consecutive pieces of `old` have
-/// different owners, so only the run's first could.
+/// [`turn_of`] of four directions `(x, y)` at once, without a branch: with
+/// $q = y/(|x| + |y|)$, it is $q$ (or $4 + q$ below the x axis) for $x \ge 0$ and $2 - q$
+/// otherwise, the same value to rounding.
 #[inline]
+fn turn_of_lanes(x: f64x4, y: f64x4) -> f64x4 {
+    let zero = f64x4::splat(0.0);
+    let q = y / (x.abs() + y.abs());
+    let right = y.cmp_ge(zero).blend(q, q + f64x4::splat(TURN));
+    x.cmp_ge(zero).blend(right, f64x4::splat(HALF_TURN) - q)
+}
+
+/// [`turn_of`] of `w` seen from the direction `from` (any lengths): how far
+/// counter-clockwise from `from` it lies, in [0, 4).
+#[inline]
+fn turn_from(from: &Vector2<f64>, w: &Vector2<f64>) -> f64 {
+    turn_of(&Vector2::new(from.dot(w), cross(from, w)))
+}
+
 /// The first constraint to rise above `owner` counter-clockwise from the direction `at`
 /// (any length), for [`Envelope::walk`]: its [`turn_of`]-turn from `at` (0 for one that rises
 /// there, or just before by rounding), the direction where it rises (length $|(A, B)|^2$) and
 /// its index (`usize::MAX` if none rises anywhere). `None` if some constraint is above the
 /// owner everywhere, or the arithmetic gave a NaN. Four constraints a lane each, no branch
 /// per constraint.
+#[inline]
 fn next_rise(
     lanes: &[Lanes],
     owner: &Constraint,
@@ -1289,7 +1307,7 @@ fn next_rise(
     let zero = f64x4::splat(0.0);
     let inf = f64x4::splat(f64::INFINITY);
     let mut best = (inf, zero, zero, f64x4::splat(f64::MAX));
-    let mut bad = f64x4::splat(0.0).cmp_gt(zero);
+    let mut bad = zero.cmp_gt(zero);
     let mut index = f64x4::new([0.0, 1.0, 2.0, 3.0]);
     for l in lanes {
         let abx = l.vx * kc - vcx * l.kappa;
@@ -1302,9 +1320,7 @@ fn next_rise(
         let upy = aby * rhs - abx * s;
         let x = atx * upx + aty * upy;
         let y = atx * upy - aty * upx;
-        let q = y / (x.abs() + y.abs());
-        let right = y.cmp_ge(zero).blend(q, q + f64x4::splat(TURN));
-        let key = x.cmp_ge(zero).blend(right, f64x4::splat(HALF_TURN) - q);
+        let key = turn_of_lanes(x, y);
         let key = key.cmp_gt(f64x4::splat(TURN - 1e-9)).blend(zero, key);
         let key = gap.cmp_gt(zero).blend(key, inf);
         let better = key.cmp_lt(best.0);
@@ -1341,6 +1357,13 @@ fn next_rise(
     ))
 }
 
+/// Appends the untouched pieces `from..to` of `old` to `out` as [`Envelope::splice`]
+/// rebuilds them: a piece keeps its start radius if its left neighbour is unchanged, which
+/// holds inside the run and, for the run's first piece, if `out` ends with the owner of
+/// `old[from − 1]` (the very first piece is settled by the caller). A piece whose owner
+/// already ends `out` merges into it, as in every push; consecutive pieces of `old` have
+/// different owners, so only the run's first could.
+#[inline]
 fn copy_untouched(out: &mut Vec<Piece>, old: &[Piece], mut from: usize, to: usize) {
     while from < to {
         let same_left = from == 0 || out.last().is_some_and(|p| p.owner == old[from - 1].owner);
@@ -1406,6 +1429,31 @@ mod tests {
             let (a, b) = (angle(&pair[0]), angle(&pair[1]));
             if (a - b).abs() > 1e-12 {
                 assert_eq!(a < b, turn_of(&pair[0]) < turn_of(&pair[1]), "{pair:?}");
+            }
+        }
+    }
+
+    /// The lanes' pseudo-angle is [`turn_of`]'s, to rounding, on every side of the axes.
+    #[test]
+    fn lane_turns_are_turn_of() {
+        let mut dirs = vec![
+            Vector2::new(1.0, 0.0),
+            Vector2::new(0.0, 1.0),
+            Vector2::new(-1.0, 0.0),
+            Vector2::new(0.0, -1.0),
+            Vector2::new(-0.0, 1.0),
+            Vector2::new(-0.0, -1.0),
+        ];
+        dirs.extend((0..400).map(|k| {
+            let t = 0.0157 * k as f64;
+            Vector2::new(t.cos(), t.sin()) * (1.0 + k as f64)
+        }));
+        for w in dirs.chunks(4).filter(|c| c.len() == 4) {
+            let x = f64x4::new([w[0].x, w[1].x, w[2].x, w[3].x]);
+            let y = f64x4::new([w[0].y, w[1].y, w[2].y, w[3].y]);
+            for (v, t) in w.iter().zip(turn_of_lanes(x, y).to_array()) {
+                let d = (t - turn_of(v)).abs();
+                assert!(d.min(TURN - d) < 1e-15, "{v:?}: {t} vs {}", turn_of(v));
             }
         }
     }

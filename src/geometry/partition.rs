@@ -563,8 +563,7 @@ impl Partitioner {
         }
         if b.gv_on {
             match Constraint::guaranteed(&ci, ri, &cj, rj) {
-                Some(c) if b.staging => self.gv.stage(c),
-                Some(c) => self.gv.insert(c),
+                Some(c) => self.gv.add(c, b.staging),
                 None => {
                     b.gv_empty = true;
                     b.gv_on = false;
@@ -574,11 +573,7 @@ impl Partitioner {
         if b.dgv_on
             && let Some(c) = Constraint::dual(&ci, ri, &cj, rj)
         {
-            if b.staging {
-                self.dgv.stage(c);
-            } else {
-                self.dgv.insert(c);
-            }
+            self.dgv.add(c, b.staging);
         }
         Ok(true)
     }
