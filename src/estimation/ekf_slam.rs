@@ -4,6 +4,7 @@ use std::collections::{HashMap, HashSet};
 
 use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, Matrix2, Matrix2x3, Matrix3};
 use nalgebra::{Point2, Vector2, Vector3};
+use wide::f64x4;
 
 use super::association::{Advance, Association, AssociationMode, Rejection, UpdateReport};
 use super::calibration::InnovationMonitor;
@@ -71,7 +72,8 @@ pub struct EkfSlam<M = Unicycle, O = RangeBearing> {
     new_landmark_gate: f64,
     /// Used length of the state, $3 + 2M$.
     n: usize,
-    /// Allocated length (`mean.len()`, `cov` is `cap × cap`); only the leading `n` are live.
+    /// Allocated length (`mean.len()`, `cov` is `cap × cap`), a multiple of [`LANE`]; only
+    /// the leading `n` are live.
     cap: usize,
     mean: DVector<f64>,
     cov: DMatrix<f64>,
@@ -136,7 +138,7 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         positive_semidefinite2("measurement noise", &sensor.noise())?;
         positive_semidefinite2("control noise", &motion.control_noise())?;
         let (gate, new_landmark_gate) = options.thresholds()?;
-        let cap = POSE + 2 * 8;
+        let cap = (POSE + 2 * 8).next_multiple_of(LANE);
         let mut mean = DVector::zeros(cap);
         mean.fixed_rows_mut::<3>(0).copy_from(&Vector3::new(
             initial_pose.x,
@@ -756,9 +758,12 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         let n = self.n;
         let a = POSE + 2 * k;
         debug_assert!(inn.nu.iter().all(|v| v.is_finite()));
-        // B = P[:, r] Hrᵀ + P[:, l] Hlᵀ, then L = B C⁻ᵀ, both column by column.
+        // B = P[:, r] Hrᵀ + P[:, l] Hlᵀ, then L = B C⁻ᵀ, both column by column, four rows at a
+        // time over the rows padded to `m` (`cap` is a multiple of four); the padding of L is
+        // zeroed after, so that the update below leaves the unused rows as they are.
         let (c00, c10, c11) = (inn.c.m11, inn.c.m21, inn.c.m22);
-        let (l0, l1) = (&mut self.l0[..n], &mut self.l1[..n]);
+        let m = n.next_multiple_of(LANE);
+        let (l0, l1) = (&mut self.l0[..m], &mut self.l1[..m]);
         l0.fill(0.0);
         l1.fill(0.0);
         let data = self.cov.as_slice();
@@ -771,23 +776,34 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             (a + 1, inn.hl[(0, 1)], inn.hl[(1, 1)]),
         ];
         for (c, h0, h1) in columns {
-            let col = &data[c * cap..c * cap + n];
-            for ((b0, b1), p) in l0.iter_mut().zip(l1.iter_mut()).zip(col) {
-                *b0 += h0 * p;
-                *b1 += h1 * p;
+            let (h0, h1) = (f64x4::splat(h0), f64x4::splat(h1));
+            let col = &data[c * cap..c * cap + m];
+            for ((b0, b1), p) in l0
+                .chunks_exact_mut(LANE)
+                .zip(l1.chunks_exact_mut(LANE))
+                .zip(col.chunks_exact(LANE))
+            {
+                let p = lanes(p);
+                store(b0, lanes(b0) + h0 * p);
+                store(b1, lanes(b1) + h1 * p);
             }
         }
-        for (b0, b1) in l0.iter_mut().zip(l1.iter_mut()) {
-            *b0 /= c00;
-            *b1 = (*b1 - *b0 * c10) / c11;
+        let (c00, c10, c11) = (f64x4::splat(c00), f64x4::splat(c10), f64x4::splat(c11));
+        for (b0, b1) in l0.chunks_exact_mut(LANE).zip(l1.chunks_exact_mut(LANE)) {
+            let x0 = lanes(b0) / c00;
+            store(b0, x0);
+            store(b1, (lanes(b1) - x0 * c10) / c11);
         }
+        l0[n..].fill(0.0);
+        l1[n..].fill(0.0);
+        let (l0, l1) = (&self.l0[..n], &self.l1[..n]);
         // Every variance after the update is P_ii − (L_i0² + L_i1²): if one would come out
         // negative beyond rounding (an update so informative that the arithmetic cannot carry
         // it, e.g. a noise of 1e-300), refuse the observation before anything changes.
         let data = self.cov.as_slice();
         let (w0, w1) = (inn.w.x, inn.w.y);
         let mean = self.mean.as_slice();
-        for (i, (p, q)) in l0.iter().zip(&*l1).enumerate() {
+        for (i, (p, q)) in l0.iter().zip(l1).enumerate() {
             let var = data[i * cap + i];
             let after = var - (p * p + q * q);
             let moved = mean[i] + (p * w0 + q * w1);
@@ -800,17 +816,22 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
             }
         }
         // x += L C⁻¹ ν.
-        for ((x, p), q) in self.mean.as_mut_slice()[..n].iter_mut().zip(&*l0).zip(&*l1) {
+        for ((x, p), q) in self.mean.as_mut_slice()[..n].iter_mut().zip(l0).zip(l1) {
             *x += p * w0 + q * w1;
         }
         self.mean[2] = wrap_angle(self.mean[2]);
         // P -= L Lᵀ; entry (i, j) uses the same products and sum order as (j, i).
         let data = self.cov.as_mut_slice();
+        let (l0, l1) = (&self.l0[..m], &self.l1[..m]);
         for j in 0..n {
-            let (pj, qj) = (l0[j], l1[j]);
-            let col = &mut data[j * cap..j * cap + n];
-            for ((x, p), q) in col.iter_mut().zip(&*l0).zip(&*l1) {
-                *x -= p * pj + q * qj;
+            let (pj, qj) = (f64x4::splat(l0[j]), f64x4::splat(l1[j]));
+            let col = &mut data[j * cap..j * cap + m];
+            for ((x, p), q) in col
+                .chunks_exact_mut(LANE)
+                .zip(l0.chunks_exact(LANE))
+                .zip(l1.chunks_exact(LANE))
+            {
+                store(x, lanes(x) - (lanes(p) * pj + lanes(q) * qj));
             }
             // Rounding may leave a variance a few ulps below zero (checked above).
             if col[j] < 0.0 {
@@ -920,13 +941,28 @@ impl<M: MotionModel, O: ObservationModel> EkfSlam<M, O> {
         if len <= self.cap {
             return;
         }
-        let cap = len.max(2 * self.cap);
+        let cap = len.max(2 * self.cap).next_multiple_of(LANE);
         self.mean.resize_vertically_mut(cap, 0.0);
         self.cov.resize_mut(cap, cap, 0.0);
         self.l0.resize(cap, 0.0);
         self.l1.resize(cap, 0.0);
         self.cap = cap;
     }
+}
+
+/// Rows per packed operation in the update; the covariance's column stride is a multiple.
+const LANE: usize = 4;
+
+/// Four consecutive entries (a chunk of [`LANE`]) as one packed value.
+#[inline]
+fn lanes(x: &[f64]) -> f64x4 {
+    f64x4::new([x[0], x[1], x[2], x[3]])
+}
+
+/// Writes a packed value back to its chunk.
+#[inline]
+fn store(x: &mut [f64], v: f64x4) {
+    x.copy_from_slice(&v.to_array());
 }
 
 #[cfg(test)]

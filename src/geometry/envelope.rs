@@ -56,13 +56,20 @@ pub(crate) struct Envelope {
     edges: usize,
 }
 
-/// Four constraints' $\kappa$, $v$ and $\sigma$, one per lane.
+/// Four constraints' $v/\kappa$ and $\sigma/\kappa$ (see [`scaled`]), one per lane.
 #[derive(Debug, Clone, Copy)]
 struct Lanes {
-    kappa: f64x4,
     vx: f64x4,
     vy: f64x4,
     sigma: f64x4,
+}
+
+/// A constraint as $u = 1/\rho = \omega\cdot\tilde v + \tilde\sigma$ with
+/// $\tilde v = v/\kappa$, $\tilde\sigma = \sigma/\kappa$: $(\tilde v_x, \tilde v_y, \tilde\sigma)$.
+#[inline]
+fn scaled(c: &Constraint) -> [f64; 3] {
+    let k = c.kappa();
+    [c.v().x / k, c.v().y / k, c.sigma() / k]
 }
 
 /// One piece of the envelope: where it starts, and which constraint owns it.
@@ -377,11 +384,18 @@ impl Envelope {
         };
         // The region's edges cannot cut a cell that stays nearer than all of them: first
         // without them (a quarter fewer lanes for a cell among neighbours), then with them.
-        let nearest_edge = self.constraints[..self.edges]
+        // Not without them if the other constraints reach the nearest edge along its own
+        // closest direction: that walk could only fail its limit.
+        let (edges, rest) = self.constraints.split_at(self.edges);
+        let nearest = edges
             .iter()
-            .map(Constraint::min_rho)
-            .fold(f64::INFINITY, f64::min);
-        if self.walk(self.edges, nearest_edge) || self.walk(0, f64::INFINITY) {
+            .min_by(|a, b| a.min_rho().total_cmp(&b.min_rho()));
+        let nearest_edge = nearest.map_or(f64::INFINITY, Constraint::min_rho);
+        let doomed = nearest.is_some_and(|e| {
+            let w = e.closest_direction();
+            rest.iter().all(|c| c.rho(w) >= nearest_edge)
+        });
+        if (!doomed && self.walk(self.edges, nearest_edge)) || self.walk(0, f64::INFINITY) {
             return true;
         }
         let mut unplaced = std::mem::take(&mut self.unplaced);
@@ -397,18 +411,15 @@ impl Envelope {
     /// Rebuilds the pieces of a closed envelope from all its constraints at once, going
     /// counter-clockwise round the centre.
     ///
-    /// With $u_k = 1/\rho_k = (\omega\cdot v_k + \sigma_k)/\kappa_k$, affine in the direction
-    /// $\omega$, the envelope is the largest $u_k$. The walk starts at the closest approach of
-    /// the nearest curve (the largest value any $u_k$ takes, so that curve owns it); from
-    /// each breakpoint the next is the first direction counter-clockwise where another
-    /// constraint rises above the owner: where $\kappa_c\kappa_k(u_k - u_c) =
-    /// \omega\cdot(A, B) - C$ turns positive, $(A, B)$ and $C$ as in
-    /// [`Constraint::crossing_directions`], the direction $(A, B)\thinspace C - (A, B)^\perp
-    /// \sqrt{|(A, B)|^2 - C^2}$ (one square root, no division; pairs with $|C| \ge |(A, B)|$
-    /// never cross). Each step costs one pass over the constraints, and there are at most
-    /// $2K$ pieces for $K$ constraints. Only the constraints from index `first` on take
-    /// part, and the result is kept only if it lies within `limit` of the centre (the
-    /// nearest of those left out).
+    /// With $u_k = 1/\rho_k = \omega\cdot\tilde v_k + \tilde\sigma_k$ ([`scaled`]: $v$ and
+    /// $\sigma$ over $\kappa > 0$), affine in the direction $\omega$, the envelope is the
+    /// largest $u_k$. The walk starts at the closest approach of the nearest curve (the
+    /// largest value any $u_k$ takes, so that curve owns it); from each breakpoint the next
+    /// is the first direction counter-clockwise where another constraint rises above the
+    /// owner ([`next_rise`]: one square root per pair, no division). Each step costs one
+    /// pass over the constraints, and there are at most $2K$ pieces for $K$ constraints.
+    /// Only the constraints from index `first` on take part, and the result is kept only if
+    /// it lies within `limit` of the centre (the nearest of those left out).
     ///
     /// Returns `false`, with the pieces as they were, for an open envelope, a result beyond
     /// `limit`, or a start or turn it cannot close (a tie where the walk starts, a
@@ -426,21 +437,18 @@ impl Envelope {
                 c0 = k;
             }
         }
-        // Unused lanes hold zeros: like the owner itself, they never cross anything.
+        // Each constraint as u = ω·ṽ + σ̃ (v and σ over κ > 0: closed, the centre is inside
+        // every curve). Unused lanes hold u = −∞, below everything.
         self.lanes.clear();
         for chunk in cs.chunks(4) {
-            let lane = |f: &dyn Fn(&Constraint) -> f64| {
-                let mut a = [0.0; 4];
-                for (x, c) in a.iter_mut().zip(chunk) {
-                    *x = f(c);
-                }
-                f64x4::new(a)
-            };
+            let mut l = [[0.0, 0.0, f64::NEG_INFINITY]; 4];
+            for (x, c) in l.iter_mut().zip(chunk) {
+                *x = scaled(c);
+            }
             self.lanes.push(Lanes {
-                kappa: lane(&|c| c.kappa()),
-                vx: lane(&|c| c.v().x),
-                vy: lane(&|c| c.v().y),
-                sigma: lane(&|c| c.sigma()),
+                vx: f64x4::new(l.map(|x| x[0])),
+                vy: f64x4::new(l.map(|x| x[1])),
+                sigma: f64x4::new(l.map(|x| x[2])),
             });
         }
         let w0 = *cs[c0].closest_direction();
@@ -459,7 +467,7 @@ impl Envelope {
             let at_start = out.len() == 1;
             // What is left of the turn before the start again.
             let left = if at_start { TURN } else { turn_from(&at, &w0) };
-            let Some((alpha, up, k)) = next_rise(&self.lanes, &cs[c], &at) else {
+            let Some((alpha, up, k)) = next_rise(&self.lanes, scaled(&cs[c]), &at) else {
                 return false;
             };
             if k == usize::MAX || alpha >= left {
@@ -1289,71 +1297,75 @@ fn turn_from(from: &Vector2<f64>, w: &Vector2<f64>) -> f64 {
     turn_of(&Vector2::new(from.dot(w), cross(from, w)))
 }
 
-/// The first constraint to rise above `owner` counter-clockwise from the direction `at`
-/// (any length), for [`Envelope::walk`]: its [`turn_of`]-turn from `at` (0 for one that rises
-/// there, or just before by rounding), the direction where it rises (length $|(A, B)|^2$) and
+/// The first constraint to rise above the owner (as [`scaled`]) counter-clockwise from the
+/// direction `at` (any length), for [`Envelope::walk`]: its [`turn_of`]-turn from `at` (0
+/// for one that rises there, or just before by rounding), the direction where it rises and
 /// its index (`usize::MAX` if none rises anywhere). `None` if some constraint is above the
 /// owner everywhere, or the arithmetic gave a NaN. Four constraints a lane each, no branch
 /// per constraint.
+///
+/// With $(A, B) = \tilde v_k - \tilde v_c$ and $C = \tilde\sigma_c - \tilde\sigma_k$,
+/// $u_k - u_c = \omega\cdot(A, B) - C$ turns positive at $(A, B)\thinspace C - (A, B)^\perp
+/// \sqrt{|(A, B)|^2 - C^2}$; pairs with $|C| \ge |(A, B)|$ never cross (and then $C < 0$ means
+/// $k$ is above the owner everywhere). Only each lane's best turn and index are kept; the
+/// winner's direction is recomputed after the loop, in the same operations, so to the bit.
 #[inline]
 fn next_rise(
     lanes: &[Lanes],
-    owner: &Constraint,
+    owner: [f64; 3],
     at: &Vector2<f64>,
 ) -> Option<(f64, Vector2<f64>, usize)> {
-    let (kc, sc) = (f64x4::splat(owner.kappa()), f64x4::splat(owner.sigma()));
-    let (vcx, vcy) = (f64x4::splat(owner.v().x), f64x4::splat(owner.v().y));
+    let [vcx, vcy, sc] = owner;
+    let (vx, vy, sg) = (f64x4::splat(vcx), f64x4::splat(vcy), f64x4::splat(sc));
     let (atx, aty) = (f64x4::splat(at.x), f64x4::splat(at.y));
     let zero = f64x4::splat(0.0);
     let inf = f64x4::splat(f64::INFINITY);
-    let mut best = (inf, zero, zero, f64x4::splat(f64::MAX));
-    let mut bad = zero.cmp_gt(zero);
+    let mut best = (inf, f64x4::splat(f64::MAX));
     let mut index = f64x4::new([0.0, 1.0, 2.0, 3.0]);
     for l in lanes {
-        let abx = l.vx * kc - vcx * l.kappa;
-        let aby = l.vy * kc - vcy * l.kappa;
-        let rhs = l.kappa * sc - kc * l.sigma;
+        let (abx, aby, rhs) = (l.vx - vx, l.vy - vy, sg - l.sigma);
         let gap = (abx * abx + aby * aby) - rhs * rhs;
-        bad = bad | (gap.cmp_le(zero) & rhs.cmp_lt(zero)) | gap.is_nan();
-        let s = gap.max(zero).sqrt();
+        // NaN where gap < 0: those lanes take their key from `never` below.
+        let s = gap.sqrt();
         let upx = abx * rhs + aby * s;
         let upy = aby * rhs - abx * s;
         let x = atx * upx + aty * upy;
         let y = atx * upy - aty * upx;
         let key = turn_of_lanes(x, y);
         let key = key.cmp_gt(f64x4::splat(TURN - 1e-9)).blend(zero, key);
-        let key = gap.cmp_gt(zero).blend(key, inf);
+        // Never crossing: +∞ if below the owner everywhere, −∞ (refused below) if above it
+        // everywhere or NaN.
+        let never = gap.cmp_le(zero) & rhs.cmp_ge(zero);
+        let key = gap
+            .cmp_gt(zero)
+            .blend(key, never.blend(inf, f64x4::splat(f64::NEG_INFINITY)));
         let better = key.cmp_lt(best.0);
-        best = (
-            better.blend(key, best.0),
-            better.blend(upx, best.1),
-            better.blend(upy, best.2),
-            better.blend(index, best.3),
-        );
+        best = (better.blend(key, best.0), better.blend(index, best.1));
         index += f64x4::splat(4.0);
     }
-    if bad.any() {
-        return None;
-    }
-    let (keys, xs, ys, ks) = (
-        best.0.to_array(),
-        best.1.to_array(),
-        best.2.to_array(),
-        best.3.to_array(),
-    );
+    let (keys, ks) = (best.0.to_array(), best.1.to_array());
     let mut pick = 0;
     for j in 1..4 {
         if keys[j] < keys[pick] || (keys[j] == keys[pick] && ks[j] < ks[pick]) {
             pick = j;
         }
     }
-    if keys[pick] == f64::INFINITY {
+    let key = keys[pick];
+    if key == f64::NEG_INFINITY || key.is_nan() {
+        return None;
+    }
+    if key == f64::INFINITY {
         return Some((f64::INFINITY, Vector2::zeros(), usize::MAX));
     }
+    let k = ks[pick] as usize;
+    let lane = |x: f64x4| x.to_array()[k % 4];
+    let l = &lanes[k / 4];
+    let (abx, aby, rhs) = (lane(l.vx) - vcx, lane(l.vy) - vcy, sc - lane(l.sigma));
+    let s = ((abx * abx + aby * aby) - rhs * rhs).sqrt();
     Some((
-        keys[pick],
-        Vector2::new(xs[pick], ys[pick]),
-        ks[pick] as usize,
+        key,
+        Vector2::new(abx * rhs + aby * s, aby * rhs - abx * s),
+        k,
     ))
 }
 

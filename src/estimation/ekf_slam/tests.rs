@@ -151,6 +151,49 @@ fn update_matches_dense_joseph_form() {
     }
 }
 
+/// The update runs four rows at a time over the state padded to a multiple of four: the
+/// storage outside the live state is neither read into it nor changed.
+#[test]
+fn update_ignores_and_keeps_the_storage_outside_the_state() {
+    // A different value per entry (sums of them do not cancel), or NaN everywhere.
+    let run = |fill: &dyn Fn(usize, usize) -> f64| {
+        let mut slam = populated(SlamOptions::default());
+        let (n, cap) = (slam.n, slam.cap);
+        assert!(n % LANE != 0 && cap % LANE == 0, "n = {n}, cap = {cap}");
+        let outside = |i: usize, j: usize| i >= n || j >= n;
+        for j in 0..cap {
+            for i in (0..cap).filter(|&i| outside(i, j)) {
+                slam.cov[(i, j)] = fill(i, j);
+            }
+        }
+        let z = sensor().observe(&Vector3::new(0.05, -0.1, 0.31), &Point2::new(5.1, 4.9));
+        let report = slam.update(&[Observation::new(z.x, z.y, 3)]).unwrap();
+        assert!(matches!(report.associations[0], Association::Fused { .. }));
+        for j in 0..cap {
+            for i in (0..cap).filter(|&i| outside(i, j)) {
+                assert_eq!(
+                    slam.cov[(i, j)].to_bits(),
+                    fill(i, j).to_bits(),
+                    "({i}, {j})"
+                );
+            }
+        }
+        dense(&slam)
+    };
+    let (x, p) = run(&|i, j| 7.25 + 0.5 * i as f64 + 0.125 * j as f64);
+    let (x_nan, p_nan) = run(&|_, _| f64::NAN);
+    assert!(
+        x.iter()
+            .zip(&x_nan)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
+    assert!(
+        p.iter()
+            .zip(&p_nan)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
+}
+
 #[test]
 fn augmentation_uses_inverse_observation_jacobians() {
     let mut slam = populated(SlamOptions::default());
