@@ -115,8 +115,7 @@ fn star_hull_diameter(points: &[Point2<f64>], hull: &mut [Point2<f64>]) -> f64 {
         })
         .unwrap_or(0);
     let mut h = 0;
-    for j in 0..n {
-        let p = points[(start + j) % n];
+    for &p in points[start..].iter().chain(&points[..start]) {
         while h >= 2 && turn(&hull[h - 2], &hull[h - 1], &p) <= 0.0 {
             h -= 1;
         }
@@ -163,18 +162,20 @@ fn all_pairs(points: &[Point2<f64>]) -> f64 {
 fn calipers(hull: &[Point2<f64>]) -> f64 {
     let h = hull.len();
     let area = |i: usize, j: usize, k: usize| cross(&(hull[j] - hull[i]), &(hull[k] - hull[i]));
+    // The next index round the hull (no integer division: it is in the inner loop).
+    let succ = |k: usize| if k + 1 == h { 0 } else { k + 1 };
     let mut best = 0.0_f64;
     let mut j = 1;
     for i in 0..h {
-        let next = (i + 1) % h;
+        let next = succ(i);
         // Advance j while the next vertex lies farther from edge (i, i + 1).
-        while area(i, next, (j + 1) % h) > area(i, next, j) {
-            j = (j + 1) % h;
+        while area(i, next, succ(j)) > area(i, next, j) {
+            j = succ(j);
         }
         // Both ends of the edge against j and its successor: ties between a pair and its
         // neighbour are both looked at.
         for a in [i, next] {
-            for b in [j, (j + 1) % h] {
+            for b in [j, succ(j)] {
                 best = best.max((hull[a] - hull[b]).norm_squared());
             }
         }

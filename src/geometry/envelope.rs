@@ -217,14 +217,16 @@ impl Envelope {
         self.staged_from = None;
         let v = region.vertices();
         let n = v.len();
+        // Round the region without integer division (this runs twice per robot and call).
+        let succ = |k: usize| if k + 1 == n { 0 } else { k + 1 };
         for k in 0..n {
             self.constraints
-                .push(Constraint::edge(&center, &v[k], &v[(k + 1) % n]));
+                .push(Constraint::edge(&center, &v[k], &v[succ(k)]));
         }
         self.edges = n;
         let on_edge = |k: usize| self.constraints[k].min_rho() <= boundary_eps;
         // First edge of the visible chain: one whose predecessor passes through the centre.
-        let first = (0..n).find(|&k| !on_edge(k) && on_edge((k + n - 1) % n));
+        let first = (0..n).find(|&k| !on_edge(k) && on_edge(if k == 0 { n - 1 } else { k - 1 }));
         let angle = |p: &Point2<f64>| turn_of(&(p - center));
         // Vertices used here are never the centre (their edges would pass through it).
         let unit = |p: &Point2<f64>| {
@@ -246,12 +248,12 @@ impl Envelope {
                 owner: k,
                 radius: f64::NAN,
             });
-            let mut next = angle(&v[(k + 1) % n]);
+            let mut next = angle(&v[succ(k)]);
             while next <= prev {
                 next += TURN;
             }
             prev = next;
-            k = (k + 1) % n;
+            k = succ(k);
         }
         if self.closed {
             self.end = self.pieces[0].theta + TURN;

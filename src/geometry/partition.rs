@@ -412,7 +412,7 @@ fn point_tree(centers: impl Iterator<Item = Point2<f64>>) -> RTree<IndexedPoint>
 /// Distances are norms, never negative (nor −0), and on such floats the bit patterns as
 /// integers order as [`f64::total_cmp`] does: one integer comparison per pair.
 fn sort_nearest_first(pairs: &mut [(f64, usize)]) {
-    pairs.sort_unstable_by_key(|&(d, j)| (d.to_bits(), j));
+    pairs.sort_unstable_by_key(|&(d, j)| (u128::from(d.to_bits()) << 64) | j as u128);
 }
 
 /// State of one robot's envelope build, between [`Partitioner::start`] and its feeds.
