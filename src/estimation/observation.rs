@@ -345,10 +345,15 @@ impl ObservationModel for RangeBearing {
         let (s, _) = self.sensor_position(pose);
         let dx = landmark.x - s.x;
         let dy = landmark.y - s.y;
-        Vector2::new(
-            dx.hypot(dy),
-            wrap_angle(dy.atan2(dx) - pose.z - self.mount_yaw),
-        )
+        // √(dx² + dy²) where the squares can neither overflow nor underflow; `hypot`
+        // (several times slower) beyond.
+        let big = dx.abs().max(dy.abs());
+        let range = if (1e-150..1e150).contains(&big) {
+            (dx * dx + dy * dy).sqrt()
+        } else {
+            dx.hypot(dy)
+        };
+        Vector2::new(range, wrap_angle(dy.atan2(dx) - pose.z - self.mount_yaw))
     }
 
     fn jacobian_pose(&self, pose: &Vector3<f64>, landmark: &Point2<f64>) -> Matrix2x3<f64> {
@@ -494,6 +499,24 @@ mod tests {
         ([-3.0, 4.0, -1.0], [-3.2, 1.1]),
         ([0.5, 0.5, 3.0], [-2.0, 0.6]),
     ];
+
+    /// The range is the Euclidean distance to rounding, and stays finite where the squares
+    /// of the offsets would overflow.
+    #[test]
+    fn range_is_the_distance_at_every_scale() {
+        let s = sensor();
+        for scale in [1e-200, 1e-3, 1.0, 1e3, 1e149, 1e151, 1e300] {
+            let landmark = Point2::new(3.0 * scale, -4.0 * scale);
+            let z = s.observe(&Vector3::zeros(), &landmark);
+            let want = (3.0 * scale).hypot(4.0 * scale);
+            assert!(z.x.is_finite(), "{scale}");
+            assert!(
+                (z.x - want).abs() <= 2.0 * f64::EPSILON * want,
+                "{scale}: {}",
+                z.x
+            );
+        }
+    }
 
     #[test]
     fn observation_jacobians_match_central_differences() {

@@ -1142,7 +1142,7 @@ impl ArcPlan {
         } else {
             s1 * c0 - s0 * c1
         };
-        sinh_width.asinh()
+        asinh(sinh_width)
     }
 
     /// The segment's start: `breakpoint` for a piece's first segment, else its cut.
@@ -1266,6 +1266,21 @@ impl ArcPlan {
             }));
             k += count;
         }
+    }
+}
+
+/// $\operatorname{arsinh} x = \operatorname{sign}(x)\ln\bigl(1 + |x| + x^2/(1 + \sqrt{1 + x^2})\bigr)$, one
+/// square root and one `ln_1p` (the standard library's adds a `hypot`, for |x| near
+/// overflow, which only `f64::asinh` then handles).
+#[inline]
+fn asinh(x: f64) -> f64 {
+    let a = x.abs();
+    if a < 1e150 {
+        (a + a * a / (1.0 + (1.0 + a * a).sqrt()))
+            .ln_1p()
+            .copysign(x)
+    } else {
+        x.asinh()
     }
 }
 
@@ -1445,6 +1460,24 @@ mod tests {
                 assert_eq!(a < b, turn_of(&pair[0]) < turn_of(&pair[1]), "{pair:?}");
             }
         }
+    }
+
+    /// The arc width's `asinh` agrees with the standard library's to a few ulps, from
+    /// tiny to huge arguments, of either sign.
+    #[test]
+    fn asinh_matches_the_standard_library() {
+        let mut x = 1e-300_f64;
+        while x < 1e300 {
+            for v in [x, -x, 1.7 * x] {
+                let (got, want) = (asinh(v), v.asinh());
+                assert!(
+                    (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                    "{v}: {got} vs {want}"
+                );
+            }
+            x *= 3.7;
+        }
+        assert_eq!(asinh(0.0), 0.0);
     }
 
     /// The lanes' pseudo-angle is [`turn_of`]'s, to rounding, on every side of the axes.
