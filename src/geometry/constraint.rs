@@ -107,17 +107,32 @@ impl Constraint {
 
     /// The gV boundary $|q - c_j| - |q - c_i| = r_i + r_j$ (branch nearer $c_i$); `None` when
     /// the disks touch or overlap (then gVᵢ is empty). Zero radii give the bisector.
+    #[cfg(test)]
     pub(crate) fn guaranteed(ci: &Point2<f64>, ri: f64, cj: &Point2<f64>, rj: f64) -> Option<Self> {
-        Self::hyperbolic(ci, cj, 0.5 * (ri + rj), -1.0)
+        Self::guaranteed_and_dual(ci, ri, cj, rj).map(|(g, _)| g)
     }
 
     /// The dgV boundary $|q - c_i| - |q - c_j| = r_i + r_j$ (branch nearer $c_j$); `None` when
     /// the disks touch or overlap (then robot j does not bound dgVᵢ).
+    #[cfg(test)]
     pub(crate) fn dual(ci: &Point2<f64>, ri: f64, cj: &Point2<f64>, rj: f64) -> Option<Self> {
-        Self::hyperbolic(ci, cj, 0.5 * (ri + rj), 1.0)
+        Self::guaranteed_and_dual(ci, ri, cj, rj).map(|(_, d)| d)
     }
 
-    fn hyperbolic(ci: &Point2<f64>, cj: &Point2<f64>, a: f64, side: f64) -> Option<Self> {
+    /// The gV boundary $|q - c_j| - |q - c_i| = r_i + r_j$ (branch nearer $c_i$) and the dgV
+    /// boundary $|q - c_i| - |q - c_j| = r_i + r_j$ (branch nearer $c_j$) at once: the two
+    /// branches of one hyperbola, with $\kappa = (d^2 - 4a^2)/2$ and $v = c_j - c_i$ in common
+    /// and $\sigma = +2a$ (gV) or $-2a$ (dgV), $a = (r_i + r_j)/2$, so that the distance, the
+    /// axis and the closest direction are computed once. `None` when the disks touch or
+    /// overlap (then gVᵢ is empty and robot j does not bound dgVᵢ). Zero radii give the
+    /// bisector twice.
+    pub(crate) fn guaranteed_and_dual(
+        ci: &Point2<f64>,
+        ri: f64,
+        cj: &Point2<f64>,
+        rj: f64,
+    ) -> Option<(Self, Self)> {
+        let a = 0.5 * (ri + rj);
         let delta = cj - ci;
         let d = delta.norm();
         if d <= 2.0 * a || d == 0.0 {
@@ -125,15 +140,28 @@ impl Constraint {
         }
         // (d² − 4a²)/2, factored to keep precision when the disks nearly touch.
         let kappa = 0.5 * (d - 2.0 * a) * (d + 2.0 * a);
-        let branch = (a > 0.0).then(|| Branch {
-            mid: nalgebra::center(ci, cj),
-            axis: delta / d,
-            a,
-            b: (0.5 * kappa).sqrt(),
-            side,
-        });
-        // side −1 (gV): σ = +2a; side +1 (dgV): σ = −2a.
-        Some(Self::new(kappa, delta, -side * 2.0 * a, branch))
+        let axis = delta / d;
+        let branch = |side: f64| {
+            (a > 0.0).then(|| Branch {
+                mid: nalgebra::center(ci, cj),
+                axis,
+                a,
+                b: (0.5 * kappa).sqrt(),
+                side,
+            })
+        };
+        // gV (the branch nearer c_i, side −1): σ = +2a; dgV (side +1): σ = −2a.
+        let sigma = 2.0 * a;
+        let half = |sigma: f64, side: f64| Self {
+            kappa,
+            v: delta,
+            sigma,
+            min_rho: kappa / (d + sigma),
+            closest: axis,
+            sigma_unit: sigma / d,
+            branch: branch(side),
+        };
+        Some((half(sigma, -1.0), half(-sigma, 1.0)))
     }
 
     /// $\kappa$, the numerator.

@@ -561,19 +561,21 @@ impl Partitioner {
             b.gv_on = false;
             return Ok(true);
         }
-        if b.gv_on {
-            match Constraint::guaranteed(&ci, ri, &cj, rj) {
-                Some(c) => self.gv.add(c, b.staging),
-                None => {
-                    b.gv_empty = true;
-                    b.gv_on = false;
+        // Both branches of the pair's hyperbola, or neither: the disks touch or overlap, gVᵢ
+        // is empty and robot j does not bound dgVᵢ.
+        match Constraint::guaranteed_and_dual(&ci, ri, &cj, rj) {
+            Some((g, d)) => {
+                if b.gv_on {
+                    self.gv.add(g, b.staging);
+                }
+                if b.dgv_on {
+                    self.dgv.add(d, b.staging);
                 }
             }
-        }
-        if b.dgv_on
-            && let Some(c) = Constraint::dual(&ci, ri, &cj, rj)
-        {
-            self.dgv.add(c, b.staging);
+            None => {
+                b.gv_empty = b.gv_empty || b.gv_on;
+                b.gv_on = false;
+            }
         }
         Ok(true)
     }
