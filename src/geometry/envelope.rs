@@ -1505,6 +1505,34 @@ mod tests {
         }
     }
 
+    /// A hyperbolic piece wider than a quarter-turn takes at least the chords that keep each
+    /// under a quarter-turn, even at a tolerance that one chord would meet: the points added
+    /// (a mid-parameter point when it is two) lie on the curve.
+    #[test]
+    fn wide_pieces_are_cut_at_points_of_the_curve() {
+        let region =
+            ConvexPolygon::rectangle(Point2::new(-10.0, -10.0), Point2::new(10.0, 10.0)).unwrap();
+        let (ci, cj, r) = (Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), 0.1);
+        for tolerance in [1e3, 30.0, 1.0, 0.1] {
+            let mut env = Envelope::default();
+            env.reset(&region, ci, 1e-12);
+            env.insert(Constraint::guaranteed(&ci, r, &cj, r).unwrap());
+            let mut out = Vec::new();
+            assert!(env.polygon(tolerance, usize::MAX, &mut out));
+            let on_edge = |q: &Point2<f64>| (q.x.abs().max(q.y.abs()) - 10.0).abs() < 1e-9;
+            let gap = |q: &Point2<f64>| (q - cj).norm() - (q - ci).norm() - 2.0 * r;
+            let inside: Vec<_> = out.iter().filter(|q| !on_edge(q)).collect();
+            assert!(inside.len() >= 2, "{tolerance}: {out:?}");
+            for q in inside {
+                assert!(
+                    gap(q).abs() < 1e-9,
+                    "{tolerance}: {q} is off the curve by {}",
+                    gap(q)
+                );
+            }
+        }
+    }
+
     #[test]
     fn region_envelope_is_the_region() {
         let region =
