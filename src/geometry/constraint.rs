@@ -141,27 +141,32 @@ impl Constraint {
         // (d² − 4a²)/2, factored to keep precision when the disks nearly touch.
         let kappa = 0.5 * (d - 2.0 * a) * (d + 2.0 * a);
         let axis = delta / d;
-        let branch = |side: f64| {
-            (a > 0.0).then(|| Branch {
-                mid: nalgebra::center(ci, cj),
-                axis,
-                a,
-                b: (0.5 * kappa).sqrt(),
-                side,
-            })
-        };
-        // gV (the branch nearer c_i, side −1): σ = +2a; dgV (side +1): σ = −2a.
+        // gV (the branch nearer c_i, side −1): σ = +2a; dgV (side +1): σ = −2a, and its
+        // σ/|v| the negation of gV's (exact).
         let sigma = 2.0 * a;
-        let half = |sigma: f64, side: f64| Self {
+        let gv = Self {
             kappa,
             v: delta,
             sigma,
             min_rho: kappa / (d + sigma),
             closest: axis,
             sigma_unit: sigma / d,
-            branch: branch(side),
+            branch: (a > 0.0).then(|| Branch {
+                mid: nalgebra::center(ci, cj),
+                axis,
+                a,
+                b: (0.5 * kappa).sqrt(),
+                side: -1.0,
+            }),
         };
-        Some((half(sigma, -1.0), half(-sigma, 1.0)))
+        let dgv = Self {
+            sigma: -sigma,
+            min_rho: kappa / (d - sigma),
+            sigma_unit: -gv.sigma_unit,
+            branch: gv.branch.map(|b| Branch { side: 1.0, ..b }),
+            ..gv
+        };
+        Some((gv, dgv))
     }
 
     /// $\kappa$, the numerator.

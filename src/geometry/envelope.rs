@@ -469,7 +469,8 @@ impl Envelope {
             let at_start = out.len() == 1;
             // What is left of the turn before the start again.
             let left = if at_start { TURN } else { turn_from(&at, &w0) };
-            let Some((alpha, up, k)) = next_rise(&self.lanes, scaled(&cs[c]), &at) else {
+            let Some((alpha, up, k)) = next_rise(&self.lanes, lane_values(&self.lanes, c), &at)
+            else {
                 return false;
             };
             if k == usize::MAX || alpha >= left {
@@ -1314,7 +1315,7 @@ fn turn_from(from: &Vector2<f64>, w: &Vector2<f64>) -> f64 {
     turn_of(&Vector2::new(from.dot(w), cross(from, w)))
 }
 
-/// The first constraint to rise above the owner (as [`scaled`]) counter-clockwise from the
+/// The first constraint to rise above the owner (its [`lane_values`]) counter-clockwise from the
 /// direction `at` (any length), for [`Envelope::walk`]: its [`turn_of`]-turn from `at` (0
 /// for one that rises there, or just before by rounding), the direction where it rises and
 /// its index (`usize::MAX` if none rises anywhere). `None` if some constraint is above the
@@ -1375,15 +1376,25 @@ fn next_rise(
         return Some((f64::INFINITY, Vector2::zeros(), usize::MAX));
     }
     let k = ks[pick] as usize;
-    let lane = |x: f64x4| x.to_array()[k % 4];
-    let l = &lanes[k / 4];
-    let (abx, aby, rhs) = (lane(l.vx) - vcx, lane(l.vy) - vcy, sc - lane(l.sigma));
+    let [vkx, vky, sk] = lane_values(lanes, k);
+    let (abx, aby, rhs) = (vkx - vcx, vky - vcy, sc - sk);
     let s = ((abx * abx + aby * aby) - rhs * rhs).sqrt();
     Some((
         key,
         Vector2::new(abx * rhs + aby * s, aby * rhs - abx * s),
         k,
     ))
+}
+
+/// Constraint `k`'s [`scaled`] values as the walk's lanes hold them.
+#[inline]
+fn lane_values(lanes: &[Lanes], k: usize) -> [f64; 3] {
+    let (l, j) = (&lanes[k / 4], k % 4);
+    [
+        l.vx.to_array()[j],
+        l.vy.to_array()[j],
+        l.sigma.to_array()[j],
+    ]
 }
 
 /// Appends the untouched pieces `from..to` of `old` to `out` as [`Envelope::splice`]
