@@ -14,6 +14,8 @@
 
 pub mod data;
 pub mod filter;
+/// The library's own legend (src/plot/legend.rs), shared rather than copied.
+#[path = "../../src/plot/legend.rs"]
 pub mod legend;
 pub mod plot;
 

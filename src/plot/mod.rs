@@ -23,12 +23,15 @@
 mod animation;
 mod cells;
 mod costs;
+mod legend;
 mod paths;
 
 pub use animation::{AnimationOptions, Frame, GifAnimation, animation_gif, frame_svg, frames};
 pub use cells::{CellsOptions, cells};
 pub use costs::{CostOptions, DensityCostOptions, cost_bands, costs, density_and_costs};
 pub use paths::{PathsOptions, paths};
+
+use legend::{Mark, side_legend};
 
 use std::ops::Range;
 use std::path::Path;
@@ -236,53 +239,4 @@ fn circle(center: (f64, f64), radius: f64, n: usize) -> Vec<(f64, f64)> {
             (center.0 + radius * t.cos(), center.1 + radius * t.sin())
         })
         .collect()
-}
-
-/// A legend entry's symbol.
-enum Mark {
-    /// A solid line.
-    Line(ShapeStyle),
-    /// A dashed line.
-    Dashed(ShapeStyle),
-    /// A filled black triangle.
-    Triangle,
-    /// A ring.
-    Ring(ShapeStyle),
-    /// A filled square.
-    Fill(RGBAColor),
-}
-
-/// A legend in its own area (beside a map, so it hides nothing), one entry per row.
-fn side_legend<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    entries: &[(Mark, String)],
-) -> Drawn
-where
-    DB::ErrorType: 'static,
-{
-    let x = 10;
-    for (k, (mark, label)) in entries.iter().enumerate() {
-        let y = 70 + 28 * k as i32;
-        match mark {
-            Mark::Line(style) => area.draw(&PathElement::new(vec![(x, y), (x + 26, y)], *style))?,
-            Mark::Dashed(style) => {
-                for s in 0..3 {
-                    let a = x + 10 * s;
-                    area.draw(&PathElement::new(vec![(a, y), (a + 6, y)], *style))?;
-                }
-            }
-            Mark::Triangle => area.draw(&TriangleMarker::new((x + 13, y), 6, BLACK.filled()))?,
-            Mark::Ring(style) => area.draw(&Circle::new((x + 13, y), 7, *style))?,
-            Mark::Fill(color) => area.draw(&Rectangle::new(
-                [(x, y - 7), (x + 26, y + 7)],
-                color.filled(),
-            ))?,
-        }
-        area.draw(&Text::new(
-            label.clone(),
-            (x + 36, y - 8),
-            ("sans-serif", 15),
-        ))?;
-    }
-    Ok(())
 }

@@ -1,16 +1,22 @@
-//! A legend drawn in its own area beside a figure, so that it hides nothing.
+//! A legend drawn in its own area beside a figure, so that it hides nothing: one entry per
+//! row, a symbol and its label.
+//!
+//! Plain plotters, nothing of the crate's own: the MRCLAM example draws its figures with the
+//! same legend and includes this file (`#[path]`), so each side uses only some of the marks.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plot::AnyResult;
-
 /// A legend entry's symbol.
-pub enum Mark {
+#[allow(dead_code)] // shared with examples/mrclam, which draws other marks than the library
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Mark {
     /// A solid line.
     Line(ShapeStyle),
     /// A dashed line.
     Dashed(ShapeStyle),
+    /// A filled black triangle.
+    Triangle,
     /// A ring.
     Ring(ShapeStyle),
     /// A cross.
@@ -19,11 +25,11 @@ pub enum Mark {
     Fill(RGBAColor),
 }
 
-/// A legend drawn in its own area (beside a map, so it hides nothing).
-pub fn side_legend<DB: DrawingBackend>(
+/// Draws `entries` down the left of `area`, 28 pixels a row.
+pub(crate) fn side_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(Mark, String)],
-) -> AnyResult<()>
+) -> Result<(), Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
@@ -38,6 +44,7 @@ where
                     area.draw(&PathElement::new(vec![(a, y), (a + 6, y)], *style))?;
                 }
             }
+            Mark::Triangle => area.draw(&TriangleMarker::new((x + 13, y), 6, BLACK.filled()))?,
             Mark::Ring(style) => area.draw(&Circle::new((x + 13, y), 7, *style))?,
             Mark::Cross(style) => area.draw(&Cross::new((x + 13, y), 6, *style))?,
             Mark::Fill(color) => area.draw(&Rectangle::new(
