@@ -415,6 +415,36 @@ fn sort_nearest_first(pairs: &mut [(f64, usize)]) {
     pairs.sort_unstable_by_key(|&(d, j)| (u128::from(d.to_bits()) << 64) | j as u128);
 }
 
+/// Fills `found` (cleared first) with the robots at distance in `(inner, outer]` from `c`,
+/// sorted by (distance, index): consecutive rings give the team nearest first, as one sort
+/// of it would.
+fn collect_ring(
+    near: Neighbours<'_>,
+    c: Point2<f64>,
+    inner: f64,
+    outer: f64,
+    found: &mut Vec<(f64, usize)>,
+) {
+    found.clear();
+    let mut keep = |p: Point2<f64>, j: usize| {
+        let d = (p - c).norm();
+        if d > inner && d <= outer {
+            found.push((d, j));
+        }
+    };
+    match near {
+        Neighbours::Grid(grid) => grid.for_each_near(c, outer, keep),
+        Neighbours::Tree(tree) => {
+            let window = AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
+            let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
+                keep(Point2::new(p.geom()[0], p.geom()[1]), p.data);
+                ControlFlow::Continue(())
+            });
+        }
+    }
+    sort_nearest_first(found);
+}
+
 /// State of one robot's envelope build, between [`Partitioner::start`] and its feeds.
 #[derive(Debug, Clone, Copy)]
 struct Build {
@@ -652,26 +682,7 @@ impl Partitioner {
     /// Fills `by_distance` with the robots at distance in `(inner, outer]` from `c`, sorted
     /// by (distance, index).
     fn collect_between(&mut self, near: Neighbours<'_>, c: Point2<f64>, inner: f64, outer: f64) {
-        self.by_distance.clear();
-        let found = &mut self.by_distance;
-        let mut keep = |p: Point2<f64>, j: usize| {
-            let d = (p - c).norm();
-            if d > inner && d <= outer {
-                found.push((d, j));
-            }
-        };
-        match near {
-            Neighbours::Grid(grid) => grid.for_each_near(c, outer, keep),
-            Neighbours::Tree(tree) => {
-                let window =
-                    AABB::from_corners([c.x - outer, c.y - outer], [c.x + outer, c.y + outer]);
-                let _: ControlFlow<()> = tree.locate_in_envelope_int(window, |p| {
-                    keep(Point2::new(p.geom()[0], p.geom()[1]), p.data);
-                    ControlFlow::Continue(())
-                });
-            }
-        }
-        sort_nearest_first(found);
+        collect_ring(near, c, inner, outer, &mut self.by_distance);
     }
 
     /// Fills `by_distance` with every robot but `i` (whose centre is `ci`), nearest first.
@@ -1002,6 +1013,62 @@ impl Partitioner {
         Ok(cell)
     }
 
+    /// The Voronoi cells of the sites that `wanted` picks, into `out` (one cell per site, the
+    /// others left empty), each as [`voronoi_cell`](Self::voronoi_cell) computes it: the same
+    /// bisectors in the same nearest-first order, so the same cell to the bit, with the
+    /// neighbours found in the bucket grid ring by ring instead of by sorting the whole team.
+    /// A team too clustered for the grid gets [`voronoi_cells_into`](Self::voronoi_cells_into)
+    /// instead. For a planner's fallback, on the centres of a partition that succeeded
+    /// (checked already).
+    pub(crate) fn voronoi_cells_where_into(
+        &mut self,
+        region: &ConvexPolygon,
+        sites: &[Point2<f64>],
+        wanted: impl Fn(usize) -> bool,
+        out: &mut Vec<Cell>,
+    ) -> Result<()> {
+        let mut grid = std::mem::take(&mut self.grid);
+        grid.rebuild(sites.iter().copied());
+        if grid.largest_bucket() > CROWDED_BUCKET {
+            self.grid = grid;
+            return self.voronoi_cells_into(region, sites, out);
+        }
+        let guess = first_ring(region, sites.len(), 0.0);
+        let mut ring = std::mem::take(&mut self.by_distance);
+        out.truncate(sites.len());
+        out.resize_with(sites.len(), || {
+            Cell::empty(CellKind::Voronoi, Point2::origin())
+        });
+        for (i, cell) in out.iter_mut().enumerate() {
+            let vertices = cell.reset(CellKind::Voronoi, sites[i]);
+            if !wanted(i) {
+                continue;
+            }
+            // Every site lies within `far` of this one: the ring reaching it is the last.
+            let far = grid.farthest_from(&sites[i]) * (1.0 + 1e-9);
+            let (mut inner, mut outer, mut next, mut last) = (0.0, guess, 0, false);
+            ring.clear();
+            let nearest = std::iter::from_fn(|| {
+                loop {
+                    if let Some(&(d, j)) = ring.get(next) {
+                        next += 1;
+                        return Some((j, d * d));
+                    }
+                    if last {
+                        return None;
+                    }
+                    collect_ring(Neighbours::Grid(&grid), sites[i], inner, outer, &mut ring);
+                    (next, last) = (0, outer >= far);
+                    (inner, outer) = (outer, 2.0 * outer);
+                }
+            });
+            clip_site_nearest_first(region, sites, i, nearest, &mut self.clip, vertices);
+        }
+        self.by_distance = ring;
+        self.grid = grid;
+        Ok(())
+    }
+
     /// Robot `i`'s Voronoi cell: the region clipped by the bisectors of the other sites,
     /// nearest first, stopping once a site is too far to cut it (exactly pruned, and exact
     /// to rounding even for nearly coincident sites, like the team route's fallback).
@@ -1174,6 +1241,72 @@ pub fn dual_guaranteed_cell(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sites for the picked-cells test: uniform, on a lattice (ties everywhere) or with 40 in
+    /// a cluster that crowds one grid bucket.
+    fn layout_sites(n: usize, seed: u64, layout: usize) -> Vec<Point2<f64>> {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        match layout {
+            0 => (0..n)
+                .map(|_| Point2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0)))
+                .collect(),
+            1 => {
+                let k = (n as f64).sqrt().ceil() as usize;
+                let step = 10.0 / k as f64;
+                (0..n)
+                    .map(|m| {
+                        Point2::new((0.5 + (m % k) as f64) * step, (0.5 + (m / k) as f64) * step)
+                    })
+                    .collect()
+            }
+            _ => {
+                (0..40)
+                    .map(|m| Point2::new(3.0 + 1e-3 * (m % 7) as f64, 3.0 + 1e-3 * (m / 7) as f64))
+                    .chain((0..n).map(|_| {
+                        Point2::new(rng.random_range(5.0..10.0), rng.random_range(0.0..10.0))
+                    }))
+                    .collect()
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+        /// The cells picked from the grid are the one-cell route's to the bit (uniform and
+        /// lattice teams, ties included), those not picked are empty, and a team that crowds
+        /// the grid gets the team route's cells.
+        #[test]
+        fn picked_voronoi_cells_are_the_one_cell_routes(
+            n in 1usize..70,
+            seed in 0u64..1_000,
+            layout in 0usize..3,
+            mask in proptest::prelude::any::<u64>(),
+        ) {
+            let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0)).unwrap();
+            let sites = layout_sites(n, seed, layout);
+            let wanted = |i: usize| i >= 64 || mask >> i & 1 == 1;
+            let mut p = Partitioner::new();
+            let mut picked = vec![Cell::empty(CellKind::Guaranteed, Point2::new(1.0, 1.0)); 3];
+            p.voronoi_cells_where_into(&region, &sites, wanted, &mut picked).unwrap();
+            proptest::prop_assert_eq!(picked.len(), sites.len());
+            let mut grid = PointGrid::default();
+            grid.rebuild(sites.iter().copied());
+            if grid.largest_bucket() > CROWDED_BUCKET {
+                let mut team = Vec::new();
+                p.voronoi_cells_into(&region, &sites, &mut team).unwrap();
+                proptest::prop_assert_eq!(&picked, &team);
+            } else {
+                for (i, cell) in picked.iter().enumerate() {
+                    if wanted(i) {
+                        proptest::prop_assert_eq!(cell, &p.voronoi_cell(i, &region, &sites).unwrap());
+                    } else {
+                        proptest::prop_assert!(cell.is_empty() && cell.kind() == CellKind::Voronoi);
+                    }
+                }
+            }
+        }
+    }
 
     proptest::proptest! {
         /// The integer-key sort orders non-negative distances (zero, subnormal, huge,

@@ -8,6 +8,8 @@ use nalgebra::Point2;
 #[derive(Debug, Default, Clone)]
 pub(crate) struct PointGrid {
     origin: Point2<f64>,
+    /// The corner of the centres' box opposite `origin`.
+    top: Point2<f64>,
     inv_side: f64,
     nx: usize,
     ny: usize,
@@ -40,6 +42,7 @@ impl PointGrid {
             1.0
         };
         self.origin = if n > 0 { lo } else { Point2::origin() };
+        self.top = if n > 0 { hi } else { Point2::origin() };
         self.inv_side = 1.0 / side;
         // At most about 2n buckets either way, so a degenerate box stays small.
         let cap = 2 * n.max(1);
@@ -68,6 +71,13 @@ impl PointGrid {
             self.starts[b] = self.starts[b - 1];
         }
         self.starts[0] = 0;
+    }
+
+    /// The distance from `c` to the farthest corner of the centres' box: no centre is
+    /// farther.
+    pub(crate) fn farthest_from(&self, c: &Point2<f64>) -> f64 {
+        let far = |v: f64, lo: f64, hi: f64| (v - lo).abs().max((hi - v).abs());
+        far(c.x, self.origin.x, self.top.x).hypot(far(c.y, self.origin.y, self.top.y))
     }
 
     /// The most centres in one bucket: large for clustered centres, where the queries would

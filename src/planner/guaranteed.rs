@@ -383,18 +383,24 @@ impl<D: Density + MaybeSync> GuaranteedCoverage<D> {
             b.weights.extend(b.covariances.iter().map(|c| -c.trace()));
             power_cells_into(&self.region, &b.sites, &b.weights, &mut b.power)?;
         }
-        // One team Voronoi (Delaunay, O(N log N)) serves every robot whose gV cell is empty
-        // (the paper's law). SafePower keeps steps in the Voronoi cells of the means where gV
-        // is too thin: computed as power cells of equal weights, the route an on-board agent
-        // takes for its own cell, so that both give the same bits.
+        // A robot whose gV cell is empty heads for its Voronoi cell (the paper's law): only
+        // those cells are computed, each by the on-board agent's route (nearest neighbours
+        // first, from the grid), so that both give the same bits. SafePower keeps steps in the
+        // Voronoi cells of the means where gV is too thin: computed as power cells of equal
+        // weights, likewise the agent's route.
         let voronoi = if safe_power {
             b.weights.clear();
             b.weights.resize(b.sites.len(), 0.0);
             power_cells_into(&self.region, &b.sites, &b.weights, &mut b.voronoi)?;
             true
         } else if b.gv.iter().any(Cell::is_empty) {
-            self.partitioner
-                .voronoi_cells_into(&self.region, &b.sites, &mut b.voronoi)?;
+            let gv = &b.gv;
+            self.partitioner.voronoi_cells_where_into(
+                &self.region,
+                &b.sites,
+                |i| gv[i].is_empty(),
+                &mut b.voronoi,
+            )?;
             true
         } else {
             false
