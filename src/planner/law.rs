@@ -23,10 +23,11 @@ pub(crate) struct Shared<'a, D> {
     pub density: &'a D,
     pub options: &'a GuaranteedCoverageOptions,
     pub disks: &'a [Disk],
-    /// The team's ordinary Voronoi cells about the disk centres: under the paper's law,
-    /// computed in a step in which some robot's gV cell is empty (its fallback target); under
-    /// [`CoverageLaw::SafePower`], every step (the cell a robot's step is kept in when gV is
-    /// too thin), index-aligned like `power`.
+    /// Ordinary Voronoi cells about the disk centres, index-aligned like `power`: under the
+    /// paper's law, those of the robots whose gV cell is empty (their fallback targets; the
+    /// other entries empty), in a step in which there are any; under
+    /// [`CoverageLaw::SafePower`], every robot's, every step (the cell a robot's step is kept
+    /// in when gV is too thin).
     pub voronoi: Option<&'a [Cell]>,
     /// Under [`CoverageLaw::SafePower`], the power cells of the disk centres, index-aligned
     /// with `disks` (robot `i`'s at `i`; an on-board agent passes its own alone, at 0).
