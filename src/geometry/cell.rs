@@ -46,6 +46,21 @@ pub struct Cell {
     kind: CellKind,
     kernel: Point2<f64>,
     vertices: Vec<Point2<f64>>,
+    /// The diameter, where whoever built the cell knew it cheaply (see
+    /// [`set_diameter`](Self::set_diameter)).
+    known_diameter: KnownDiameter,
+}
+
+/// A cell's diameter as its builder found it, or `None`: not part of the cell's value (two
+/// equal outlines are equal cells whether or not either knows it), so it always compares
+/// equal and is not written out.
+#[derive(Debug, Clone, Copy, Default)]
+struct KnownDiameter(Option<f64>);
+
+impl PartialEq for KnownDiameter {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Cell {
@@ -59,6 +74,7 @@ impl Cell {
             kind,
             kernel,
             vertices,
+            known_diameter: KnownDiameter(None),
         }
     }
 
@@ -73,7 +89,15 @@ impl Cell {
         self.kind = kind;
         self.kernel = kernel;
         self.vertices.clear();
+        self.known_diameter = KnownDiameter(None);
         &mut self.vertices
+    }
+
+    /// Records the cell's diameter, found by its builder from fewer points than the outline
+    /// has (the partition's dgV cells: their chord points are never hull vertices), so that
+    /// [`diameter`](Self::diameter) returns it instead of scanning the outline.
+    pub(crate) fn set_diameter(&mut self, diameter: f64) {
+        self.known_diameter = KnownDiameter(Some(diameter));
     }
 
     /// Makes this cell a copy of `src` in this cell's own vertex storage (grown as
@@ -82,6 +106,7 @@ impl Cell {
         let vertices = self.reset(src.kind, src.kernel);
         reserve_vertices(vertices, src.vertices.len());
         vertices.extend_from_slice(&src.vertices);
+        self.known_diameter = src.known_diameter;
     }
 
     /// Checks what every cell of this crate satisfies, for a cell read from outside: finite
@@ -169,7 +194,9 @@ impl Cell {
     /// For a polygon this is the largest distance between two vertices, which is also the
     /// diameter of its convex hull.
     pub fn diameter(&self) -> f64 {
-        star_diameter(&self.vertices, &self.kernel)
+        self.known_diameter
+            .0
+            .unwrap_or_else(|| star_diameter(&self.vertices, &self.kernel))
     }
 
     /// Whether `p` lies in the closed cell, by the winding number of the boundary about `p`.

@@ -778,6 +778,20 @@ impl Envelope {
         self.center + w * radius
     }
 
+    /// The breakpoints alone, counter-clockwise, into `out` (cleared first): the centre and
+    /// the end too for an open envelope. They are [`polygon`](Self::polygon)'s vertices
+    /// without the points sampled on the curved pieces, the same values.
+    pub(crate) fn breakpoints_into(&self, out: &mut Vec<Point2<f64>>) {
+        out.clear();
+        if !self.closed {
+            out.push(self.center);
+        }
+        out.extend(self.pieces.iter().map(|p| self.point_at(&p.dir, p.radius)));
+        if !self.closed {
+            out.push(self.point_at(&self.end_dir, self.end_radius));
+        }
+    }
+
     /// Writes the boundary, counter-clockwise, into `out`: exact breakpoints, and curved
     /// pieces sampled so that no chord is farther than `tolerance` from its arc. Returns
     /// `false` (with `out` incomplete) if that would take more than `budget` vertices: the

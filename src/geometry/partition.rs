@@ -81,6 +81,7 @@ use super::constraint::Constraint;
 use super::delaunay_voronoi::{
     ClipBuffers, clip_nearest_first, clip_site_nearest_first, voronoi_into,
 };
+use super::diameter::star_diameter;
 use super::disk::Disk;
 use super::envelope::Envelope;
 use super::point_grid::PointGrid;
@@ -116,6 +117,8 @@ pub struct Partitioner {
     gv: Envelope,
     dgv: Envelope,
     clip: ClipBuffers,
+    /// A dgV envelope's breakpoints, for its cell's diameter (see [`emit`](Self::emit)).
+    breakpoints: Vec<Point2<f64>>,
     by_distance: Vec<(f64, usize)>,
     /// The team's centres in buckets, for the gV/dgV range queries.
     grid: PointGrid,
@@ -733,6 +736,13 @@ impl Partitioner {
                 ),
             });
         }
+        if kind == CellKind::DualGuaranteed {
+            // A dgV side bulges towards the centre (its chords lie on the neighbour's convex
+            // side), so a point sampled inside it lies in the triangle of its piece's ends
+            // and the centre, and is no hull vertex: the diameter is the breakpoints'.
+            env.breakpoints_into(&mut self.breakpoints);
+            cell.set_diameter(star_diameter(&self.breakpoints, &env.center()));
+        }
         Ok(())
     }
 
@@ -1330,6 +1340,41 @@ mod tests {
             reference.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let bits = |v: &[(f64, usize)]| v.iter().map(|p| (p.0.to_bits(), p.1)).collect::<Vec<_>>();
             proptest::prop_assert_eq!(bits(&fast), bits(&reference));
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// The diameter a dgV cell gets from its breakpoints is its outline's, to the bit,
+        /// at coarse and fine tolerances, with radii from 0 (straight sides) up, and for
+        /// centres on the region's boundary (open envelopes).
+        #[test]
+        fn dgv_diameters_from_breakpoints_are_the_outlines(
+            n in 2usize..40,
+            seed in 0u64..1_000,
+            tolerance in proptest::prop_oneof![
+                proptest::prelude::Just(1e-6),
+                proptest::prelude::Just(5e-3),
+                proptest::prelude::Just(0.5),
+            ],
+            on_boundary in proptest::prelude::any::<bool>(),
+        ) {
+            let region = ConvexPolygon::rectangle(Point2::new(0.0, 0.0), Point2::new(10.0, 10.0)).unwrap();
+            let mut disks = team(n, seed);
+            if on_boundary {
+                disks[0] = Disk::new(Point2::new(0.0, disks[0].center().y), 0.1).unwrap();
+            }
+            let mut p = Partitioner::new();
+            let (mut gv, mut dgv) = (Vec::new(), Vec::new());
+            if p.guaranteed_and_dual_cells_into(&region, &disks, tolerance, &mut gv, &mut dgv).is_err() {
+                return Ok(()); // two random centres too close
+            }
+            for (i, cell) in dgv.iter().enumerate() {
+                let outline = star_diameter(cell.vertices(), &cell.kernel());
+                proptest::prop_assert_eq!(cell.diameter().to_bits(), outline.to_bits(), "robot {}", i);
+                let one = p.dual_guaranteed_cell(i, &region, &disks, tolerance).unwrap();
+                proptest::prop_assert_eq!(one.diameter().to_bits(), outline.to_bits());
+            }
         }
     }
 
