@@ -184,6 +184,9 @@ impl Job<'_> {
         }
         if let Some(cell) = dgv {
             p.emit(CellKind::DualGuaranteed, false, self.tolerance, i, cell)?;
+            if self.wanted.dgv_diameter {
+                p.record_dgv_diameter(cell);
+            }
         }
         Ok(())
     }
@@ -235,25 +238,35 @@ impl Job<'_> {
     }
 }
 
-/// Which cells one envelope pass builds.
+/// Which cells one envelope pass builds, and whether the dgV cells get their diameters
+/// ([`Partitioner::record_dgv_diameter`]) for a caller that will ask for them.
 #[derive(Debug, Clone, Copy)]
 struct Wanted {
     gv: bool,
     dgv: bool,
+    dgv_diameter: bool,
 }
 
 impl Wanted {
     const GV: Self = Self {
         gv: true,
         dgv: false,
+        dgv_diameter: false,
     };
     const DGV: Self = Self {
         gv: false,
         dgv: true,
+        dgv_diameter: false,
     };
     const BOTH: Self = Self {
         gv: true,
         dgv: true,
+        dgv_diameter: false,
+    };
+    /// What Proposition 1 needs: both cells and dgV's diameters.
+    const BOUND: Self = Self {
+        dgv_diameter: true,
+        ..Self::BOTH
     };
 }
 
@@ -736,14 +749,16 @@ impl Partitioner {
                 ),
             });
         }
-        if kind == CellKind::DualGuaranteed {
-            // A dgV side bulges towards the centre (its chords lie on the neighbour's convex
-            // side), so a point sampled inside it lies in the triangle of its piece's ends
-            // and the centre, and is no hull vertex: the diameter is the breakpoints'.
-            env.breakpoints_into(&mut self.breakpoints);
-            cell.set_diameter(star_diameter(&self.breakpoints, &env.center()));
-        }
         Ok(())
+    }
+
+    /// Records in `cell`, just [`emit`](Self::emit)ted from the dgV envelope, its diameter.
+    /// A dgV side bulges towards the centre (its chords lie on the neighbour's convex side),
+    /// so a point sampled inside it lies in the triangle of its piece's ends and the centre,
+    /// and is no hull vertex: the diameter is the breakpoints'.
+    fn record_dgv_diameter(&mut self, cell: &mut Cell) {
+        self.dgv.breakpoints_into(&mut self.breakpoints);
+        cell.set_diameter(star_diameter(&self.breakpoints, &self.dgv.center()));
     }
 
     /// The Voronoi cells of point sites, one per site in input order.
@@ -923,6 +938,20 @@ impl Partitioner {
         self.pair_into(region, disks, tolerance, Wanted::BOTH, gv, dgv)
     }
 
+    /// [`guaranteed_and_dual_cells_into`](Self::guaranteed_and_dual_cells_into), with each dgV
+    /// cell's diameter recorded as it is built (a planner's Proposition 1 bound asks every
+    /// one of them; other callers would pay for diameters they may not use).
+    pub(crate) fn guaranteed_and_dual_cells_for_bound_into(
+        &mut self,
+        region: &ConvexPolygon,
+        disks: &[Disk],
+        tolerance: f64,
+        gv: &mut Vec<Cell>,
+        dgv: &mut Vec<Cell>,
+    ) -> Result<()> {
+        self.pair_into(region, disks, tolerance, Wanted::BOUND, gv, dgv)
+    }
+
     fn pair_into(
         &mut self,
         region: &ConvexPolygon,
@@ -1020,6 +1049,10 @@ impl Partitioner {
         let gv_empty = built?;
         let mut cell = Cell::empty(kind, disks[i].center());
         self.emit(kind, gv_empty, tolerance, i, &mut cell)?;
+        if kind == CellKind::DualGuaranteed {
+            // Next to sorting the whole team, the diameter costs nothing here.
+            self.record_dgv_diameter(&mut cell);
+        }
         Ok(cell)
     }
 
@@ -1045,7 +1078,6 @@ impl Partitioner {
         }
         let guess = first_ring(region, sites.len(), 0.0);
         let mut ring = std::mem::take(&mut self.by_distance);
-        out.truncate(sites.len());
         out.resize_with(sites.len(), || {
             Cell::empty(CellKind::Voronoi, Point2::origin())
         });
@@ -1366,7 +1398,7 @@ mod tests {
             }
             let mut p = Partitioner::new();
             let (mut gv, mut dgv) = (Vec::new(), Vec::new());
-            if p.guaranteed_and_dual_cells_into(&region, &disks, tolerance, &mut gv, &mut dgv).is_err() {
+            if p.guaranteed_and_dual_cells_for_bound_into(&region, &disks, tolerance, &mut gv, &mut dgv).is_err() {
                 return Ok(()); // two random centres too close
             }
             for (i, cell) in dgv.iter().enumerate() {

@@ -334,7 +334,7 @@ impl<D: Density + MaybeSync> Planner for GuaranteedCoverage<D> {
                 let b = &mut buffers;
                 let planned = self
                     .partitioner
-                    .guaranteed_and_dual_cells_into(
+                    .guaranteed_and_dual_cells_for_bound_into(
                         &self.region,
                         &b.prepared.disks,
                         self.options.arc_tolerance,
